@@ -1,0 +1,101 @@
+"""The NSMC's network, eqs. 23-24 and 27, with SPEC R12 and R14.
+
+Per quad one network with six outputs ``f_hat = theta_hat^T tanh(H^T varpi)``: H (n x h) fixed,
+drawn from U(-1, 1) by a seeded ``numpy.random.Generator``; theta_hat (6 x h) adapted, starting at
+zero. Output k is trained by the surface that contains it (R12): f1 -> s1 (a11), f2, f3 -> s2
+(a21, a23), f4, f5 -> s3 (a31, a33), f6 -> s4 (a41).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .. import layout as L
+from ..numerics import tanh
+
+# surface (0-based) and surface coefficient index (into cp) that train each output (R12)
+OUTPUT_SURFACE = np.array([0, 1, 1, 2, 2, 3], dtype=np.int64)
+OUTPUT_COEFF = np.array([L.CP_A + 0, L.CP_A + 4, L.CP_A + 6, L.CP_A + 8, L.CP_A + 10,
+                         L.CP_A + 12], dtype=np.int64)
+
+INPUT_NAMES = ("e_x", "e_y", "e_z", "e_xdot", "e_ydot", "e_zdot", "phi", "theta",
+               "psi - psi_d", "phidot", "thetadot", "psidot", "xdot", "ydot", "zdot",
+               "formation_e_x", "formation_e_y", "formation_e_z", "bias")
+
+
+def hidden_weights(rng: np.random.Generator, n_quads: int, hidden_units: int) -> np.ndarray:
+    """Fixed random input-layer weights H, U(-1, 1), one (n x h) matrix per quad (R12)."""
+    return rng.uniform(-1.0, 1.0, size=(n_quads, L.N_IN, hidden_units))
+
+
+@njit(cache=True)
+def network_inputs(y, i, n, ref, e_pos, e_vel, e_sum, cp, out):
+    """Inputs varpi_i of quad i (Remark 3.3, R12), scaled to O(1).
+
+    Own position and velocity errors, roll, pitch and yaw relative to psi_d, body rates,
+    velocity, the mean over neighbours of the relative formation error (e_p,j - e_p,i), bias 1.
+    Never absolute x, y (they ramp with t) and never the current input (algebraic loop). The
+    neighbour term is a mean, not a list, so the input size does not grow with N.
+    """
+    b = L.NX * i
+    sp = 1.0 / cp[L.CP_SCALE_POS]
+    sv = 1.0 / cp[L.CP_SCALE_VEL]
+    sa = 1.0 / cp[L.CP_SCALE_ANG]
+    sr = 1.0 / cp[L.CP_SCALE_RATE]
+    for a in range(3):
+        out[a] = e_pos[i, a] * sp
+        out[3 + a] = e_vel[i, a] * sv
+        out[9 + a] = y[b + 9 + a] * sr
+        out[12 + a] = y[b + 6 + a] * sv
+        # mean_j!=i (e_j - e_i) = (sum_j e_j - n e_i) / (n - 1); e_sum is precomputed once
+        out[15 + a] = (e_sum[a] - n * e_pos[i, a]) / (n - 1) * sp
+    out[6] = y[b + L.PHI] * sa
+    out[7] = y[b + L.THETA] * sa
+    out[8] = (y[b + L.PSI] - ref[L.R_PSI]) * sa
+    out[18] = 1.0
+
+
+@njit(cache=True, fastmath=True)
+def hidden_layer(H_i, varpi, out):
+    """sigma(H^T varpi) with tanh activation; H_i is (n, h), out (h,)."""
+    h = out.shape[0]
+    for j in range(h):
+        out[j] = 0.0
+    for m in range(varpi.shape[0]):
+        v = varpi[m]
+        for j in range(h):
+            out[j] += H_i[m, j] * v
+    for j in range(h):
+        out[j] = tanh(out[j])
+
+
+@njit(cache=True, fastmath=True)
+def network_outputs(theta, off, sigma, out):
+    """f_hat_k = theta_hat_k^T sigma, eq. 24; theta_hat_k at ``theta[off + k*h : off + (k+1)*h]``."""
+    h = sigma.shape[0]
+    for k in range(L.N_OUT):
+        acc = 0.0
+        base = off + k * h
+        for j in range(h):
+            acc += theta[base + j] * sigma[j]
+        out[k] = acc
+
+
+@njit(cache=True, fastmath=True)
+def adaptation_rate(theta, off, sigma, s, cp, out, out_off):
+    """d theta_hat_k / dt = gamma (sign a_k s_c(k) sigma - k_n theta_hat_k), eq. 27 with R14.
+
+    ``sign = CP_ADAPT_SIGN``: -1 is the Lyapunov-consistent law (e = desired - actual makes f
+    enter s' with a minus sign); +1 is the printed law, which diverges within about a second.
+    """
+    h = sigma.shape[0]
+    gamma = cp[L.CP_GAMMA]
+    kn = cp[L.CP_KN]
+    sign = cp[L.CP_ADAPT_SIGN]
+    for k in range(L.N_OUT):
+        drive = sign * cp[OUTPUT_COEFF[k]] * s[OUTPUT_SURFACE[k]]
+        base = off + k * h
+        obase = out_off + k * h
+        for j in range(h):
+            out[obase + j] = gamma * (drive * sigma[j] - kn * theta[base + j])

@@ -1,0 +1,221 @@
+"""Closed-loop simulation: compiled fixed-step RK4 kernel and a scipy RK45 reference path.
+
+Both paths call the same compiled right-hand side :func:`closed_loop_rhs`; there is no second
+copy of the equations. Two control modes (SPEC §8):
+
+- continuous: the controller is evaluated inside every integrator stage (the paper's ode45 run);
+  the NSMC's weights are states of the closed loop, integrated by the same integrator;
+- sampled: the controller runs every ``sample_every`` steps and its output is held between
+  samples (zero-order hold), as on flight hardware. The weight rates are held too, so the
+  weights take one forward-Euler step per control period: what a digital adaptive law does.
+
+Divergence (non-finite state, |phi| or |theta| > 1.5 rad, position beyond 1 km) ends a run with
+a status naming the quad, the state and the time; the logs stop at the last finite sample.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from . import layout as L
+from .controllers.laws import control, plant_forces, true_f
+from .controllers.surfaces import lumped
+from .plants.quadrotor import quad_derivative
+
+
+def make_work(n: int, hidden_units: int, n_theta: int) -> L.Work:
+    """Scratch arrays for the kernels (allocated once per run)."""
+    return L.Work(
+        ref=np.zeros((n, L.NREF)), u=np.zeros((n, 4)), fext=np.zeros((n, 3)),
+        tension=np.zeros(n), pay_force=np.zeros(3), e_pos=np.zeros((n, 3)),
+        e_vel=np.zeros((n, 3)), e_sum=np.zeros(3), s=np.zeros((n, 4)), brk=np.zeros((n, 4)),
+        fmodel=np.zeros((n, 6)), gmodel=np.zeros((n, 4)), varpi=np.zeros(L.N_IN),
+        sigma=np.zeros((n, max(hidden_units, 1))), col_a=np.zeros(n), col_b=np.zeros(n),
+        col_c=np.zeros(n), u_scratch=np.zeros((n, 4)), rate_scratch=np.zeros(n_theta))
+
+
+@njit(cache=True)
+def plant_derivative(y, u, model, work, dy):
+    """Time derivative of the plant states (quads, payload) under inputs u (N, 4).
+
+    R6: all inputs are known before the interconnection forces are formed.
+    """
+    n = u.shape[0]
+    plant_forces(y, u, model, work)
+    for i in range(n):
+        b = L.NX * i
+        quad_derivative(y[b: b + L.NX], u[i], work.fext[i, 0], work.fext[i, 1],
+                        work.fext[i, 2], model.qp, dy[b: b + L.NX])
+    if model.sy[L.SY_PLANT] == L.PLANT_CABLE:
+        off = L.NX * n
+        inv_ml = 1.0 / model.sy[L.SY_ML]
+        for a in range(3):
+            dy[off + a] = y[off + 3 + a]
+            dy[off + 3 + a] = work.pay_force[a] * inv_ml
+
+
+@njit(cache=True)
+def closed_loop_rhs(t, y, model, work, u_held, rate_held, sampled, dy):
+    """dy/dt of the closed loop. Continuous mode evaluates the controller at (t, y); sampled mode
+    applies the held inputs and weight rates."""
+    n = u_held.shape[0]
+    n_plant = dy.shape[0] - rate_held.shape[0]
+    if sampled:
+        u = u_held
+        for k in range(rate_held.shape[0]):
+            dy[n_plant + k] = rate_held[k]
+    else:
+        u = work.u
+        control(t, y, model, work, u, dy[n_plant:])
+    plant_derivative(y, u, model, work, dy)
+    return n
+
+
+def rhs_function(model: L.Model, work: L.Work, n_theta: int):
+    """A ``f(t, y)`` for scipy's solvers: the same compiled closed-loop rhs, continuous mode."""
+    n = model.offsets.shape[0]
+    u_held = np.zeros((n, 4))
+    rate_held = np.zeros(n_theta)
+
+    def f(t, y):
+        dy = np.empty_like(y)
+        closed_loop_rhs(t, y, model, work, u_held, rate_held, False, dy)
+        return dy
+
+    return f
+
+
+@njit(cache=True)
+def check_state(y, n, has_payload):
+    """Divergence test (SPEC §8): returns (status, quad, state index); quad = -1 for the
+    payload or the controller states, -1 as state index when none."""
+    for i in range(n):
+        b = L.NX * i
+        for k in range(L.NX):
+            if not math.isfinite(y[b + k]):
+                return L.ST_NONFINITE, i, k
+        if abs(y[b + L.PHI]) > L.ATTITUDE_LIMIT:
+            return L.ST_ATTITUDE, i, L.PHI
+        if abs(y[b + L.THETA]) > L.ATTITUDE_LIMIT:
+            return L.ST_ATTITUDE, i, L.THETA
+        for k in range(3):
+            if abs(y[b + k]) > L.POSITION_LIMIT:
+                return L.ST_POSITION, i, k
+    for k in range(L.NX * n, y.shape[0]):
+        if not math.isfinite(y[k]):
+            return L.ST_NONFINITE, -1, k - L.NX * n
+    if has_payload:
+        off = L.NX * n
+        for k in range(3):
+            if abs(y[off + k]) > L.POSITION_LIMIT:
+                return L.ST_POSITION, -1, k
+    return L.ST_COMPLETED, -1, -1
+
+
+@njit(cache=True)
+def diagnostics(t, y, u_applied, model, work, out):
+    """Fill one logged row ``out`` (N, NDIAG): inputs, surfaces, true and model f, lumped terms,
+    weight norms, tensions and the Lyapunov function of eq. 16 (and the weight term of eq. 28).
+
+    Call right after :func:`control` at the same (t, y), which leaves s and the model f in work.
+    """
+    n = u_applied.shape[0]
+    cp = model.cp
+    plant_forces(y, u_applied, model, work)
+    has_net = int(cp[L.CP_KIND]) == L.CTRL_NSMC
+    h = work.sigma.shape[1]
+    off = L.NX * n + (L.NPAY if model.sy[L.SY_PLANT] == L.PLANT_CABLE else 0)
+    for i in range(n):
+        row = out[i]
+        for k in range(4):
+            row[L.D_U + k] = u_applied[i, k]
+            row[L.D_S + k] = work.s[i, k]
+        true_f(y, u_applied, i, model, work, row[L.D_F_TRUE: L.D_F_TRUE + 6])
+        for k in range(6):
+            row[L.D_F_MODEL + k] = work.fmodel[i, k]
+        v = 0.0
+        for k in range(4):
+            row[L.D_LUMP_TRUE + k] = lumped(row[L.D_F_TRUE: L.D_F_TRUE + 6], cp, k)
+            row[L.D_LUMP_MODEL + k] = lumped(row[L.D_F_MODEL: L.D_F_MODEL + 6], cp, k)
+            v += 0.5 * work.s[i, k] ** 2
+        row[L.D_VSURF] = v
+        vw = 0.0
+        for k in range(6):
+            norm2 = 0.0
+            if has_net:
+                base = off + (i * L.N_OUT + k) * h
+                for j in range(h):
+                    norm2 += y[base + j] ** 2
+            row[L.D_THNORM + k] = math.sqrt(norm2)
+            vw += norm2
+        row[L.D_VWEIGHT] = vw / (2.0 * cp[L.CP_GAMMA]) if has_net else 0.0
+        row[L.D_TENSION] = work.tension[i] if model.sy[L.SY_PLANT] == L.PLANT_CABLE else 0.0
+
+
+@njit(cache=True)
+def _log_row(t, y, sampled, u_held, model, work, log_t, log_y, log_diag, idx):
+    n = u_held.shape[0]
+    n_log_state = log_y.shape[1]
+    if sampled:
+        control(t, y, model, work, work.u_scratch, work.rate_scratch)
+        u = u_held
+    else:
+        control(t, y, model, work, work.u, work.rate_scratch)
+        u = work.u
+    diagnostics(t, y, u, model, work, log_diag[idx])
+    log_t[idx] = t
+    for k in range(n_log_state):
+        log_y[idx, k] = y[k]
+    for i in range(n):
+        for k in range(L.NREF):
+            log_diag[idx, i, L.NDIAG + k] = work.ref[i, k]
+
+
+@njit(cache=True)
+def integrate_rk4(y, t0, dt, step_begin, step_end, sample_every, log_every, model, work,
+                  u_held, rate_held, k1, k2, k3, k4, ytmp, log_t, log_y, log_diag, log_idx):
+    """Advance ``y`` in place from step ``step_begin`` to ``step_end`` by classical RK4.
+
+    ``sample_every = 0`` selects continuous control; otherwise the controller runs at steps that
+    are multiples of it. Logged at steps that are multiples of ``log_every`` (into row
+    ``log_idx[0]``, incremented). Returns (status, quad, state, step) at the first divergence,
+    or (ST_COMPLETED, -1, -1, step_end). The chunked interface lets Python show progress.
+    """
+    n = u_held.shape[0]
+    has_payload = model.sy[L.SY_PLANT] == L.PLANT_CABLE
+    sampled = sample_every > 0
+    ny = y.shape[0]
+    for step in range(step_begin, step_end):
+        t = t0 + step * dt
+        if sampled and step % sample_every == 0:
+            control(t, y, model, work, u_held, rate_held)
+        if step % log_every == 0:
+            _log_row(t, y, sampled, u_held, model, work, log_t, log_y, log_diag, log_idx[0])
+            log_idx[0] += 1
+        closed_loop_rhs(t, y, model, work, u_held, rate_held, sampled, k1)
+        for k in range(ny):
+            ytmp[k] = y[k] + 0.5 * dt * k1[k]
+        closed_loop_rhs(t + 0.5 * dt, ytmp, model, work, u_held, rate_held, sampled, k2)
+        for k in range(ny):
+            ytmp[k] = y[k] + 0.5 * dt * k2[k]
+        closed_loop_rhs(t + 0.5 * dt, ytmp, model, work, u_held, rate_held, sampled, k3)
+        for k in range(ny):
+            ytmp[k] = y[k] + dt * k3[k]
+        closed_loop_rhs(t + dt, ytmp, model, work, u_held, rate_held, sampled, k4)
+        for k in range(ny):
+            ytmp[k] = y[k] + dt / 6.0 * (k1[k] + 2.0 * k2[k] + 2.0 * k3[k] + k4[k])
+        status, quad, state = check_state(ytmp, n, has_payload)
+        if status != L.ST_COMPLETED:
+            return status, quad, state, step + 1
+        for k in range(ny):
+            y[k] = ytmp[k]
+    return L.ST_COMPLETED, -1, -1, step_end
+
+
+@njit(cache=True)
+def log_sample(t, y, model, work, log_t, log_y, log_diag, idx):
+    """Log one continuous-mode sample (used by the RK45 reference path)."""
+    _log_row(t, y, False, work.u, model, work, log_t, log_y, log_diag, idx)

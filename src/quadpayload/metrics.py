@@ -1,0 +1,112 @@
+"""Metrics of SPEC §8, pure functions of a result dataset.
+
+Per quad and axis: steady error (mean e over the last ``steady_window`` s), RMS error over the
+whole run and after ``transient`` s; per input: peak |u|, steady |u| (mean over the last window),
+chattering as total variation per second after ``transient`` s and as the share of the input's
+variance above ``hf_cutoff`` Hz. Plus two safety figures the paper never reports: the smallest
+distance between two quads and between a quad and the payload.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import xarray as xr
+
+AXES = ("x", "y", "z")
+INPUTS = ("u1", "u2", "u3", "u4")
+
+
+def _window(time: np.ndarray, start: float) -> np.ndarray:
+    mask = time >= start
+    if mask.sum() < 2:  # a short or truncated run: use what there is
+        mask = np.ones_like(time, dtype=bool)
+    return mask
+
+
+def high_frequency_share(signal: np.ndarray, dt: float, cutoff_hz: float) -> float:
+    """Share of the variance of ``signal`` above ``cutoff_hz`` (periodogram, mean removed)."""
+    x = np.asarray(signal, dtype=float) - np.mean(signal)
+    power = np.abs(np.fft.rfft(x)) ** 2
+    freq = np.fft.rfftfreq(x.size, dt)
+    total = power[1:].sum()
+    return float(power[freq > cutoff_hz].sum() / total) if total > 0.0 else 0.0
+
+
+def total_variation_rate(signal: np.ndarray, time: np.ndarray) -> float:
+    """Total variation of ``signal`` per second of ``time``."""
+    span = time[-1] - time[0]
+    return float(np.abs(np.diff(signal)).sum() / span) if span > 0.0 else 0.0
+
+
+def min_pairwise_distance(positions: np.ndarray) -> float:
+    """Smallest distance between two of the points over time; positions (T, N, 3)."""
+    diff = positions[:, :, None, :] - positions[:, None, :, :]
+    dist = np.sqrt((diff**2).sum(-1))
+    n = positions.shape[1]
+    dist[:, np.arange(n), np.arange(n)] = np.inf
+    return float(dist.min())
+
+
+def compute_metrics(ds: xr.Dataset, *, steady_window: float = 20.0, transient: float = 20.0,
+                    hf_cutoff: float = 5.0) -> dict:
+    """Metrics of a result dataset (see module docstring); JSON-ready."""
+    time = ds["time"].values
+    if time.size < 2:
+        return {"status": ds.attrs["status"], "message": ds.attrs["status_message"], "quads": []}
+    t_end = float(time[-1])
+    steady = _window(time, t_end - steady_window)
+    after = _window(time, transient)
+    dt = float(np.median(np.diff(time)))
+    err = ds["position_error"].values           # (T, N, 3)
+    u = ds["u"].values                          # (T, N, 4)
+    quads = []
+    for i in range(err.shape[1]):
+        quads.append({
+            "quad": i + 1,
+            "steady_error_m": {a: float(err[steady, i, k].mean()) for k, a in enumerate(AXES)},
+            "rms_error_m": {a: float(np.sqrt((err[:, i, k] ** 2).mean()))
+                            for k, a in enumerate(AXES)},
+            "rms_error_after_transient_m": {a: float(np.sqrt((err[after, i, k] ** 2).mean()))
+                                            for k, a in enumerate(AXES)},
+            "peak_abs_u": {n: float(np.abs(u[:, i, k]).max()) for k, n in enumerate(INPUTS)},
+            "steady_abs_u": {n: float(np.abs(u[steady, i, k]).mean())
+                             for k, n in enumerate(INPUTS)},
+            "chattering_tv_per_s": {n: total_variation_rate(u[after, i, k], time[after])
+                                    for k, n in enumerate(INPUTS)},
+            "chattering_hf_share": {n: high_frequency_share(u[after, i, k], dt, hf_cutoff)
+                                    for k, n in enumerate(INPUTS)},
+        })
+    pos = ds["position"].values
+    out = {
+        "status": ds.attrs["status"],
+        "message": ds.attrs["status_message"],
+        "t_end_s": t_end,
+        "windows_s": {"steady": steady_window, "transient": transient, "hf_cutoff_hz": hf_cutoff},
+        "quads": quads,
+        "min_quad_distance_m": min_pairwise_distance(pos),
+        "min_quad_payload_distance_m": None,
+        "max_tension_n": None,
+    }
+    if "payload_position" in ds:
+        rel = pos - ds["payload_position"].values[:, None, :]
+        out["min_quad_payload_distance_m"] = float(np.sqrt((rel**2).sum(-1)).min())
+        out["max_tension_n"] = float(ds["tension"].values.max())
+    return out
+
+
+def headline(metrics: dict) -> dict:
+    """A flat row of the headline numbers (worst quad per quantity) for tables."""
+    q = metrics["quads"]
+    if not q:
+        return {"status": metrics["status"]}
+    row = {"status": metrics["status"]}
+    for a in AXES:
+        row[f"steady_e{a}_m"] = max(abs(d["steady_error_m"][a]) for d in q)
+        row[f"rms_e{a}_m"] = max(d["rms_error_m"][a] for d in q)
+    for n in INPUTS:
+        row[f"peak_{n}"] = max(d["peak_abs_u"][n] for d in q)
+        row[f"steady_{n}"] = max(d["steady_abs_u"][n] for d in q)
+        row[f"tv_{n}_per_s"] = max(d["chattering_tv_per_s"][n] for d in q)
+    row["min_quad_distance_m"] = metrics["min_quad_distance_m"]
+    row["min_quad_payload_distance_m"] = metrics["min_quad_payload_distance_m"]
+    return row

@@ -1,0 +1,205 @@
+"""One result object per run -> ``xarray.Dataset`` -> NetCDF (+ ``metrics.json``), atomically."""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from . import layout as L
+from .config import Scenario
+from .metrics import compute_metrics
+
+
+def package_version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("quadpayload")
+    except PackageNotFoundError:  # running from a source tree
+        return "0+unknown"
+
+
+def atomic_write(path: str | Path, writer) -> Path:
+    """Call ``writer(tmp_path)`` on a temporary file beside ``path``, then rename it over
+    ``path``: a killed run never leaves a half-written file."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        writer(Path(tmp))
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def atomic_write_text(path: str | Path, text: str) -> Path:
+    return atomic_write(path, lambda p: p.write_text(text))
+
+
+@dataclass
+class RunStatus:
+    code: int = L.ST_COMPLETED
+    quad: int = -1          # 0-based; -1 for the payload / controller states / none
+    state: int = -1
+    time: float = float("nan")
+
+    @property
+    def completed(self) -> bool:
+        return self.code == L.ST_COMPLETED
+
+    def message(self, n: int, y: np.ndarray | None = None) -> str:
+        if self.completed:
+            return "completed"
+        what = L.STATUS_NAMES[self.code]
+        if self.quad >= 0:
+            name = L.STATE_NAMES[self.state]
+            where = f"quad {self.quad + 1}, state {name}"
+        elif self.state >= 0 and self.code == L.ST_POSITION:
+            where = f"payload, state {'xyz'[self.state]}"
+        elif self.state >= L.NPAY or self.code == L.ST_NONFINITE:
+            where = "controller or payload state"
+        else:
+            where = "payload"
+        return f"{what}: {where}, at t = {self.time:.4f} s"
+
+
+@dataclass
+class Result:
+    """What one simulation returns. Arrays stop at the last finite logged sample."""
+
+    scenario: Scenario
+    time: np.ndarray            # (T,) s
+    states: np.ndarray          # (T, n_plant) layout.py state vector without network weights
+    diag: np.ndarray            # (T, N, NDIAG + NREF) diagnostics and desired states
+    status: RunStatus
+    wall_time_s: float
+    theta_final: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    @property
+    def completed(self) -> bool:
+        return self.status.completed
+
+    @property
+    def message(self) -> str:
+        return self.status.message(self.scenario.formation.n)
+
+    def to_dataset(self) -> xr.Dataset:
+        return to_dataset(self)
+
+    def metrics(self) -> dict:
+        return compute_metrics(self.to_dataset())
+
+    def save(self, out_dir: str | Path) -> tuple[Path, Path]:
+        """Write ``result.nc`` and ``metrics.json`` into ``out_dir`` (atomically)."""
+        ds = self.to_dataset()
+        out_dir = Path(out_dir)
+        nc = atomic_write(out_dir / "result.nc", lambda p: ds.to_netcdf(p, engine="netcdf4"))
+        mj = atomic_write_text(out_dir / "metrics.json",
+                               json.dumps(compute_metrics(ds), indent=2) + "\n")
+        return nc, mj
+
+
+def to_dataset(r: Result) -> xr.Dataset:
+    from .scenario import scenario_yaml
+
+    n = r.scenario.formation.n
+    T = r.time.size
+    q = r.states[:, : L.NX * n].reshape(T, n, L.NX)
+    d = r.diag[:, :, : L.NDIAG]
+    ref = r.diag[:, :, L.NDIAG:]
+    pos_d = ref[:, :, L.R_POS:L.R_POS + 3]
+    vel_d = ref[:, :, L.R_VEL:L.R_VEL + 3]
+    att_d = np.zeros((T, n, 3))
+    att_d[:, :, 2] = ref[:, :, L.R_PSI]
+    tqa = ("time", "quad", "axis")
+    tqg = ("time", "quad", "angle")
+    data = {
+        "position": (tqa, q[:, :, 0:3], {"units": "m", "long_name": "quad position, world"}),
+        "velocity": (tqa, q[:, :, 6:9], {"units": "m/s"}),
+        "attitude": (tqg, q[:, :, 3:6], {"units": "rad", "long_name": "ZYX Euler angles"}),
+        "angular_rate": (tqg, q[:, :, 9:12], {"units": "rad/s", "long_name": "Euler rates"}),
+        "position_d": (tqa, pos_d, {"units": "m", "long_name": "desired position (eqs. 3-7)"}),
+        "velocity_d": (tqa, vel_d, {"units": "m/s"}),
+        "attitude_d": (tqg, att_d, {"units": "rad"}),
+        "position_error": (tqa, pos_d - q[:, :, 0:3],
+                           {"units": "m", "long_name": "desired - actual"}),
+        "attitude_error": (tqg, att_d - q[:, :, 3:6], {"units": "rad"}),
+        "u": (("time", "quad", "input"), d[:, :, L.D_U:L.D_U + 4],
+              {"units": "N, N, N, N m", "long_name": "u1 thrust, u2 = F4 - F2, u3 = F3 - F1, "
+                                                     "u4 yaw torque"}),
+        "s": (("time", "quad", "surface"), d[:, :, L.D_S:L.D_S + 4],
+              {"long_name": "sliding surfaces (eq. 13)"}),
+        "f_true": (("time", "quad", "output"), d[:, :, L.D_F_TRUE:L.D_F_TRUE + 6],
+                   {"long_name": "plant's f1..f6 (eq. 11, surface order)"}),
+        "f_model": (("time", "quad", "output"), d[:, :, L.D_F_MODEL:L.D_F_MODEL + 6],
+                    {"long_name": "controller's f1..f6: true (SMC known), nominal (SMC "
+                                  "unknown), network estimate (NSMC)"}),
+        "lumped_true": (("time", "quad", "surface"), d[:, :, L.D_LUMP_TRUE:L.D_LUMP_TRUE + 4],
+                        {"long_name": "a11 f1, a21 f2 + a23 f3, a31 f4 + a33 f5, a41 f6"}),
+        "lumped_model": (("time", "quad", "surface"),
+                         d[:, :, L.D_LUMP_MODEL:L.D_LUMP_MODEL + 4],
+                         {"long_name": "the controller's model of the lumped terms"}),
+        "theta_hat_norm": (("time", "quad", "output"), d[:, :, L.D_THNORM:L.D_THNORM + 6],
+                           {"long_name": "||theta_hat_k|| (Fig. 32)"}),
+        "lyapunov": (("time", "quad"), d[:, :, L.D_VSURF],
+                     {"long_name": "V of eq. 16: sum s_k^2 / 2"}),
+        "weight_energy": (("time", "quad"), d[:, :, L.D_VWEIGHT],
+                          {"long_name": "sum ||theta_hat_k||^2 / (2 gamma); eq. 28 needs the "
+                                        "unknown ideal weights, so this is logged instead"}),
+    }
+    if r.scenario.plant.model == "cable":
+        off = L.NX * n
+        data["payload_position"] = (("time", "axis"), r.states[:, off:off + 3], {"units": "m"})
+        data["payload_velocity"] = (("time", "axis"), r.states[:, off + 3:off + 6],
+                                    {"units": "m/s"})
+        data["tension"] = (("time", "quad"), d[:, :, L.D_TENSION], {"units": "N"})
+        data["slack"] = (("time", "quad"), (d[:, :, L.D_TENSION] <= 0.0).astype(np.int8),
+                         {"long_name": "1 where the cable carries no tension"})
+    s = r.scenario
+    payload_d = pos_d[:, 0, :].copy()
+    from .formation import formation_offsets
+
+    payload_offset, _ = formation_offsets(n, s.cable.length, s.formation.alpha,
+                                          s.formation.beta_leader)
+    payload_d[:, :2] += payload_offset
+    payload_d[:, 2] -= s.cable.length * np.cos(s.formation.alpha)
+    data["payload_position_d"] = (("time", "axis"), payload_d,
+                                  {"units": "m", "long_name": "desired payload position"})
+    ds = xr.Dataset(
+        data_vars=data,
+        coords={"time": ("time", r.time, {"units": "s"}), "quad": np.arange(1, n + 1),
+                "axis": ["x", "y", "z"], "angle": ["phi", "theta", "psi"],
+                "input": ["u1", "u2", "u3", "u4"], "surface": ["s1", "s2", "s3", "s4"],
+                "output": ["f1", "f2", "f3", "f4", "f5", "f6"]},
+        attrs={
+            "title": f"quadpayload run: {s.name}",
+            "scenario_name": s.name,
+            "scenario": scenario_yaml(s),
+            "seed": s.sim.seed,
+            "package_version": package_version(),
+            "plant": s.plant.model,
+            "controller": s.controller.kind,
+            "status": "completed" if r.completed else "diverged",
+            "status_code": r.status.code,
+            "status_message": r.message,
+            "status_time_s": r.status.time,
+            "wall_time_s": r.wall_time_s,
+            "conventions": "world frame z up; error = desired - actual; SI units; quad 1 leads",
+        },
+    )
+    return ds
+
+
+def load_result(path: str | Path) -> xr.Dataset:
+    """Open a ``result.nc`` written by :meth:`Result.save` (loaded into memory)."""
+    with xr.open_dataset(path, engine="netcdf4") as ds:
+        return ds.load()

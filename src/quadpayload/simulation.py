@@ -1,0 +1,115 @@
+"""Run one scenario: assemble the arrays, integrate (compiled RK4 or scipy RK45), collect."""
+
+from __future__ import annotations
+
+import time as _time
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from . import layout as L
+from .assemble import Assembly, assemble
+from .config import Scenario
+from .engine import (_log_row, check_state, integrate_rk4, log_sample, make_work,
+                     rhs_function)
+from .results import Result, RunStatus
+
+
+def _log_buffers(a: Assembly, n_log: int):
+    return (np.zeros(n_log), np.zeros((n_log, a.n_plant)),
+            np.zeros((n_log, a.n, L.NDIAG + L.NREF)))
+
+
+def _run_rk4(s: Scenario, a: Assembly, progress: bool):
+    sim = s.sim
+    n_steps, log_every = sim.n_steps, sim.log_every
+    n_log = n_steps // log_every + 1
+    log_t, log_y, log_diag = _log_buffers(a, n_log)
+    work = make_work(a.n, a.hidden_units, a.n_theta)
+    y = a.y0.copy()
+    ny = y.size
+    k1, k2, k3, k4, ytmp = (np.zeros(ny) for _ in range(5))
+    u_held = np.zeros((a.n, 4))
+    rate_held = np.zeros(a.n_theta)
+    log_idx = np.zeros(1, dtype=np.int64)
+    # chunks of whole log intervals, so progress can be shown and Ctrl-C is honoured
+    chunk = max(log_every, (max(1000, n_steps // 200) // log_every) * log_every)
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=round(sim.t_final, 6), unit="sim-s", delay=2.0, leave=False,
+                   desc=s.name, bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/"
+                                           "{total:.1f} s [{elapsed}<{remaining}]")
+    status = RunStatus()
+    step = 0
+    try:
+        while step < n_steps:
+            end = min(step + chunk, n_steps)
+            code, quad, state, at = integrate_rk4(
+                y, 0.0, sim.dt, step, end, sim.sample_every, log_every, a.model, work,
+                u_held, rate_held, k1, k2, k3, k4, ytmp, log_t, log_y, log_diag, log_idx)
+            if bar is not None:
+                bar.update(round((at - step) * sim.dt, 6))
+            if code != L.ST_COMPLETED:
+                status = RunStatus(int(code), int(quad), int(state), at * sim.dt)
+                break
+            step = end
+        else:
+            # log the final state too when it falls on the log grid
+            if n_steps % log_every == 0 and log_idx[0] < n_log:
+                _log_row(n_steps * sim.dt, y, sim.sample_every > 0, u_held, a.model, work,
+                         log_t, log_y, log_diag, log_idx[0])
+                log_idx[0] += 1
+    finally:
+        if bar is not None:
+            bar.close()
+    k = int(log_idx[0])
+    return log_t[:k], log_y[:k], log_diag[:k], status, y[a.n_plant:]
+
+
+def _run_rk45(s: Scenario, a: Assembly):
+    """Adaptive reference path: scipy RK45 with a bounded step, on the same compiled rhs."""
+    sim = s.sim
+    work = make_work(a.n, a.hidden_units, a.n_theta)
+    fun = rhs_function(a.model, work, a.n_theta)
+    t_eval = np.arange(sim.n_steps // sim.log_every + 1) * sim.log_interval
+    t_eval = t_eval[t_eval <= sim.t_final + 1e-12]
+
+    def diverged(t, y):
+        code, _, _ = check_state(y, a.n, a.has_payload)
+        return -1.0 if code != L.ST_COMPLETED else 1.0
+
+    diverged.terminal = True
+    sol = solve_ivp(fun, (0.0, sim.t_final), a.y0, method="RK45", t_eval=t_eval,
+                    max_step=sim.max_step, rtol=sim.rtol, atol=sim.atol, events=diverged)
+    status = RunStatus()
+    if sol.status == 1 or not sol.success:
+        y_end = sol.y_events[0][0] if sol.status == 1 and len(sol.y_events[0]) else sol.y[:, -1]
+        code, quad, state = check_state(y_end, a.n, a.has_payload)
+        t_end = float(sol.t_events[0][0]) if sol.status == 1 and len(sol.t_events[0]) \
+            else float(sol.t[-1])
+        status = RunStatus(int(code) if code else L.ST_NONFINITE, int(quad), int(state), t_end)
+    T = sol.t.size
+    log_t, log_y, log_diag = _log_buffers(a, T)
+    for k in range(T):
+        log_sample(sol.t[k], np.ascontiguousarray(sol.y[:, k]), a.model, work, log_t, log_y,
+                   log_diag, k)
+    theta = sol.y[a.n_plant:, -1] if T else np.zeros(a.n_theta)
+    return log_t, log_y, log_diag, status, theta
+
+
+def simulate(scenario: Scenario, *, progress: bool = False) -> Result:
+    """Simulate a validated scenario (see :func:`quadpayload.load_scenario`).
+
+    Returns a :class:`~quadpayload.results.Result`; a diverged run is a result with its status
+    (which quad, which state, when), never an exception and never NaNs.
+    """
+    start = _time.perf_counter()
+    a = assemble(scenario)
+    if scenario.sim.integrator == "rk4":
+        t, y, d, status, theta = _run_rk4(scenario, a, progress)
+    else:
+        t, y, d, status, theta = _run_rk45(scenario, a)
+    return Result(scenario=scenario, time=t, states=y, diag=d, status=status,
+                  wall_time_s=_time.perf_counter() - start, theta_final=np.array(theta))
