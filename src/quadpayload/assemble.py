@@ -173,6 +173,7 @@ def assemble(s: Scenario) -> Assembly:
     n_theta = n * L.N_OUT * h
     _, offsets = formation_offsets(n, s.cable.length, s.formation.alpha, s.formation.beta_leader)
     traj = trajectory_vector(s)
+    beta = formation_angles(n, s.formation.beta_leader)
     rng = np.random.default_rng(s.sim.seed)
     H = hidden_weights(rng, n, h) if nsmc else np.zeros((n, L.N_IN, 1))
     model = L.Model(
@@ -180,7 +181,7 @@ def assemble(s: Scenario) -> Assembly:
         qn=quad_vector(nominal_params(s.quadrotor, s.controller.nominal), s.plant),
         sy=system_vector(s), cp=controller_vector(s), traj=traj,
         offsets=np.ascontiguousarray(offsets),
-        beta=formation_angles(n, s.formation.beta_leader), H=np.ascontiguousarray(H))
+        beta_cs=np.stack([np.cos(beta), np.sin(beta)], axis=-1), H=np.ascontiguousarray(H))
     y0 = initial_state(s, offsets, traj, n_theta)
     return Assembly(model=model, y0=y0, n=n, hidden_units=h, n_plant=y0.size - n_theta,
                     n_theta=n_theta)

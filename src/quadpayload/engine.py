@@ -18,9 +18,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from . import layout as L
+from .numerics import kernel
 from .controllers.laws import control, plant_forces, true_f
 from .controllers.surfaces import lumped
 from .plants.quadrotor import quad_derivative
@@ -34,10 +34,11 @@ def make_work(n: int, hidden_units: int, n_theta: int) -> L.Work:
         e_vel=np.zeros((n, 3)), e_sum=np.zeros(3), s=np.zeros((n, 4)), brk=np.zeros((n, 4)),
         fmodel=np.zeros((n, 6)), gmodel=np.zeros((n, 4)), varpi=np.zeros(L.N_IN),
         sigma=np.zeros((n, max(hidden_units, 1))), col_a=np.zeros(n), col_b=np.zeros(n),
-        col_c=np.zeros(n), u_scratch=np.zeros((n, 4)), rate_scratch=np.zeros(n_theta))
+        col_c=np.zeros(n), u_scratch=np.zeros((n, 4)), rate_scratch=np.zeros(n_theta),
+        dense=np.zeros((2 * n, 2 * n)), dense_rhs=np.zeros(2 * n))
 
 
-@njit(cache=True)
+@kernel()
 def plant_derivative(y, u, model, work, dy):
     """Time derivative of the plant states (quads, payload) under inputs u (N, 4).
 
@@ -57,7 +58,7 @@ def plant_derivative(y, u, model, work, dy):
             dy[off + 3 + a] = work.pay_force[a] * inv_ml
 
 
-@njit(cache=True)
+@kernel()
 def closed_loop_rhs(t, y, model, work, u_held, rate_held, sampled, dy):
     """dy/dt of the closed loop. Continuous mode evaluates the controller at (t, y); sampled mode
     applies the held inputs and weight rates."""
@@ -88,7 +89,7 @@ def rhs_function(model: L.Model, work: L.Work, n_theta: int):
     return f
 
 
-@njit(cache=True)
+@kernel()
 def check_state(y, n, has_payload):
     """Divergence test (SPEC §8): returns (status, quad, state index); quad = -1 for the
     payload or the controller states, -1 as state index when none."""
@@ -115,7 +116,7 @@ def check_state(y, n, has_payload):
     return L.ST_COMPLETED, -1, -1
 
 
-@njit(cache=True)
+@kernel()
 def diagnostics(t, y, u_applied, model, work, out):
     """Fill one logged row ``out`` (N, NDIAG): inputs, surfaces, true and model f, lumped terms,
     weight norms, tensions and the Lyapunov function of eq. 16 (and the weight term of eq. 28).
@@ -155,7 +156,7 @@ def diagnostics(t, y, u_applied, model, work, out):
         row[L.D_TENSION] = work.tension[i] if model.sy[L.SY_PLANT] == L.PLANT_CABLE else 0.0
 
 
-@njit(cache=True)
+@kernel()
 def _log_row(t, y, sampled, u_held, model, work, log_t, log_y, log_diag, idx):
     n = u_held.shape[0]
     n_log_state = log_y.shape[1]
@@ -174,7 +175,7 @@ def _log_row(t, y, sampled, u_held, model, work, log_t, log_y, log_diag, idx):
             log_diag[idx, i, L.NDIAG + k] = work.ref[i, k]
 
 
-@njit(cache=True)
+@kernel()
 def integrate_rk4(y, t0, dt, step_begin, step_end, sample_every, log_every, model, work,
                   u_held, rate_held, k1, k2, k3, k4, ytmp, log_t, log_y, log_diag, log_idx):
     """Advance ``y`` in place from step ``step_begin`` to ``step_end`` by classical RK4.
@@ -215,7 +216,7 @@ def integrate_rk4(y, t0, dt, step_begin, step_end, sample_every, log_every, mode
     return L.ST_COMPLETED, -1, -1, step_end
 
 
-@njit(cache=True)
+@kernel()
 def log_sample(t, y, model, work, log_t, log_y, log_diag, idx):
     """Log one continuous-mode sample (used by the RK45 reference path)."""
     _log_row(t, y, False, work.u, model, work, log_t, log_y, log_diag, idx)

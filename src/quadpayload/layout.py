@@ -21,13 +21,14 @@ from collections import namedtuple
 # --- bundles passed to the kernels ------------------------------------------------------------
 # Model: everything constant during a run. qp/qn: plant's and controller's quadrotor parameters
 # (QP_*); sy: system (SY_*); cp: controller (CP_*); traj: leader trajectory (TR_*); offsets:
-# (N, 2) formation offsets from the leader [m]; beta: (N,) azimuths [rad]; H: (N, N_IN, h) fixed
+# (N, 2) formation offsets from the leader [m]; beta_cs: (N, 2) cos, sin of the azimuths; H: (N, N_IN, h) fixed
 # hidden weights of the NSMC (shape (N, N_IN, 1) of zeros otherwise).
-Model = namedtuple("Model", ["qp", "qn", "sy", "cp", "traj", "offsets", "beta", "H"])
+Model = namedtuple("Model", ["qp", "qn", "sy", "cp", "traj", "offsets", "beta_cs", "H"])
 # Work: preallocated scratch arrays, so the hot loop never allocates (see engine.make_work).
 Work = namedtuple("Work", ["ref", "u", "fext", "tension", "pay_force", "e_pos", "e_vel",
                            "e_sum", "s", "brk", "fmodel", "gmodel", "varpi", "sigma",
-                           "col_a", "col_b", "col_c", "u_scratch", "rate_scratch"])
+                           "col_a", "col_b", "col_c", "u_scratch", "rate_scratch", "dense",
+                           "dense_rhs"])
 
 # --- quad state (per quad) -------------------------------------------------------------------
 NX = 12

@@ -7,7 +7,20 @@ import math
 from numba import njit
 
 
-@njit(cache=True, fastmath=True, inline="always")
+def kernel(**options):
+    """Decorator for every function of the compiled hot path: ``numba.njit`` with an on-disk
+    cache (a second process does not recompile) and without numba's reference counting.
+
+    The kernels never allocate: every array they touch is allocated once in Python. With
+    reference counting on, numba emits atomic increments and decrements for every array that
+    crosses a call and cannot prune them across branches; measured on the P1 force routine, that
+    was 900 ns per call against 210 ns without (4x the whole rigid-body model). ``_nrt=False``
+    turns them off; a kernel that tried to allocate would fail to compile, not misbehave.
+    """
+    return njit(cache=True, _nrt=False, **options)
+
+
+@kernel(fastmath=True, inline="always")
 def tanh(x):
     """tanh(x) in plain arithmetic, so that loops over it vectorise (libm's tanh does not).
 
@@ -28,7 +41,7 @@ def tanh(x):
     return t if x >= 0.0 else -t
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def switching(s, kind, kappa):
     """Switching function of the SMC with unknown dynamics (eq. 19, eq. 37).
 
@@ -44,3 +57,31 @@ def switching(s, kind, kappa):
         v = s / kappa
         return max(-1.0, min(1.0, v))
     return math.tanh(s / kappa)
+
+
+@kernel()
+def solve_in_place(a, b):
+    """Solve a x = b by Gaussian elimination with partial pivoting; x overwrites b, a is
+    destroyed. For the small dense systems of the hot path, which must not allocate."""
+    n = b.shape[0]
+    for col in range(n):
+        piv = col
+        for r in range(col + 1, n):
+            if abs(a[r, col]) > abs(a[piv, col]):
+                piv = r
+        if piv != col:
+            for c in range(n):
+                a[col, c], a[piv, c] = a[piv, c], a[col, c]
+            b[col], b[piv] = b[piv], b[col]
+        inv = 1.0 / a[col, col]
+        for r in range(col + 1, n):
+            factor = a[r, col] * inv
+            if factor != 0.0:
+                for c in range(col, n):
+                    a[r, c] -= factor * a[col, c]
+                b[r] -= factor * b[col]
+    for r in range(n - 1, -1, -1):
+        acc = b[r]
+        for c in range(r + 1, n):
+            acc -= a[r, c] * b[c]
+        b[r] = acc / a[r, r]

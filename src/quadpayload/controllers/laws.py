@@ -18,12 +18,10 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-from numba import njit
 
 from .. import layout as L
 from ..formation import quad_references
-from ..numerics import switching
+from ..numerics import kernel, solve_in_place, switching
 from ..plants.cable import cable_forces
 from ..plants.paper import paper_forces
 from ..plants.quadrotor import affine_terms, omega_r
@@ -31,7 +29,7 @@ from .network import adaptation_rate, hidden_layer, network_inputs, network_outp
 from .surfaces import position_axis, surfaces_and_brackets, tracking_errors
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def surface_order(f_z, f_y, f_phi, f_x, f_theta, f_psi, pairing):
     """Physical drift terms -> f1..f6 in the order of the surfaces (R7 pairing)."""
     if pairing == 0:
@@ -39,16 +37,16 @@ def surface_order(f_z, f_y, f_phi, f_x, f_theta, f_psi, pairing):
     return f_z, f_x, f_phi, f_y, f_theta, f_psi
 
 
-@njit(cache=True)
+@kernel()
 def plant_forces(y, u, model, work):
     """External forces on every quad for inputs ``u`` (P1: eq. 8; P2: cables) -> work.fext."""
     if model.sy[L.SY_PLANT] == L.PLANT_PAPER:
-        paper_forces(u, model.sy, model.beta, work.fext)
+        paper_forces(u, model.sy, model.beta_cs, work.fext)
     else:
         cable_forces(y, model.sy, work.fext, work.tension, work.pay_force)
 
 
-@njit(cache=True)
+@kernel()
 def true_f(y, u, i, model, work, out):
     """The plant's true f1..f6 (surface order) of quad i under inputs u; needs work.fext."""
     q = y[L.NX * i: L.NX * i + L.NX]
@@ -60,7 +58,7 @@ def true_f(y, u, i, model, work, out):
         out[k] = f[k]
 
 
-@njit(cache=True)
+@kernel()
 def _rank_one_solve(d, p, w, c, r, out):
     """Solve (diag(d) + c p w^T) x = r by Sherman-Morrison, O(N)."""
     n = d.shape[0]
@@ -74,7 +72,7 @@ def _rank_one_solve(d, p, w, c, r, out):
         out[j] = (r[j] - scale * p[j]) / d[j]
 
 
-@njit(cache=True)
+@kernel()
 def _known_paper(y, model, work, u):
     """SMC with known dynamics on P1: the algebraic loop of R6 solved exactly."""
     qp = model.qp
@@ -122,7 +120,7 @@ def _known_paper(y, model, work, u):
             base = a + 4 * (ch + 1)
             ax = position_axis(ch, pairing)
             for j in range(n):
-                w = math.cos(model.beta[j]) if ax == 0 else math.sin(model.beta[j])
+                w = model.beta_cs[j, 0] if ax == 0 else model.beta_cs[j, 1]
                 work.col_b[j] = w
                 work.col_a[j] = cp[base + 2] * work.gmodel[j, 1 + ch] + cp[base] / m * w
                 work.col_c[j] = 1.0
@@ -131,8 +129,11 @@ def _known_paper(y, model, work, u):
                             work.u_scratch[:, 1 + ch], u[:, 1 + ch])
     else:
         # literal mapping (R5): the channels couple through each other's inputs; dense solve
-        mat = np.zeros((2 * n, 2 * n))
-        rhs = np.empty(2 * n)
+        mat = work.dense
+        rhs = work.dense_rhs
+        for r in range(2 * n):
+            for c in range(2 * n):
+                mat[r, c] = 0.0
         for ch in range(2):
             base = a + 4 * (ch + 1)
             ax = position_axis(ch, pairing)
@@ -143,21 +144,21 @@ def _known_paper(y, model, work, u):
                 rhs[row] = work.u_scratch[i, 1 + ch]
                 for j in range(n):
                     if j != i:
-                        w = math.cos(model.beta[j]) if ax == 0 else math.sin(model.beta[j])
+                        w = model.beta_cs[j, 0] if ax == 0 else model.beta_cs[j, 1]
                         mat[row, (src - 1) * n + j] -= cp[base] / m * w
-        sol = np.linalg.solve(mat, rhs)
+        solve_in_place(mat, rhs)
         for ch in range(2):
             for i in range(n):
-                u[i, 1 + ch] = sol[ch * n + i]
+                u[i, 1 + ch] = rhs[ch * n + i]
     for i in range(n):
         u[i, 3] = work.u_scratch[i, 3]
     # the f this law used is the true f under the solved inputs
-    paper_forces(u, sy, model.beta, work.fext)
+    paper_forces(u, sy, model.beta_cs, work.fext)
     for i in range(n):
         true_f(y, u, i, model, work, work.fmodel[i])
 
 
-@njit(cache=True)
+@kernel()
 def control(t, y, model, work, u, theta_rate):
     """Inputs ``u`` (N, 4) of every quad at (t, y) and, for the NSMC, the weight rates.
 

@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
 
 from .. import layout as L
+from ..numerics import kernel
 
 
 def coupled_surface_gains(lam: float, k: float) -> tuple[float, float, float, float]:
@@ -43,7 +43,7 @@ def hover_couplings(g: float, psi: float, s_y: float, pairing: str) -> tuple[flo
     return g * math.sin(psi), g * math.sin(psi)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def position_axis(channel, pairing):
     """World axis (0 = x, 1 = y) of the position in surface s2 (channel 0) or s3 (channel 1)."""
     if pairing == 0:
@@ -51,7 +51,7 @@ def position_axis(channel, pairing):
     return 0 if channel == 0 else 1
 
 
-@njit(cache=True)
+@kernel()
 def tracking_errors(y, refs, n, e_pos, e_vel):
     """Position and velocity errors, desired - actual (SPEC convention), for every quad [m, m/s]."""
     for i in range(n):
@@ -61,7 +61,7 @@ def tracking_errors(y, refs, n, e_pos, e_vel):
             e_vel[i, a] = refs[i, L.R_VEL + a] - y[b + 6 + a]
 
 
-@njit(cache=True)
+@kernel()
 def surfaces_and_brackets(q, ref, e_pos, e_vel, cp, out_s, out_b):
     """Surfaces s1..s4 (eq. 13) of one quad and the f-free parts of the brackets of eq. 15.
 
@@ -92,7 +92,7 @@ def surfaces_and_brackets(q, ref, e_pos, e_vel, cp, out_s, out_b):
     out_b[3] = cp[a + 12] * ref[L.R_PSIDD] + cp[a + 13] * e_psi_dot + cp[L.CP_ETA + 3] * out_s[3]
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def lumped(f, cp, k):
     """Lumped dynamics seen by surface k (0-based): a11 f1, a21 f2 + a23 f3, a31 f4 + a33 f5,
     a41 f6 (SPEC R12 "Identifiability")."""

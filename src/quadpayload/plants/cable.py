@@ -15,12 +15,12 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
 
 from .. import layout as L
+from ..numerics import kernel
 
 
-@njit(cache=True)
+@kernel()
 def cable_forces(y, sy, fext, tension, payload_force):
     """Cable tensions [N], forces on the quads ``fext`` (N, 3) [N] and the total force on the
     payload ``payload_force`` (3,) [N] (cables, gravity, drag, ground)."""
@@ -67,7 +67,7 @@ def cable_forces(y, sy, fext, tension, payload_force):
         payload_force[1] -= sy[L.SY_MUG] * vy
 
 
-@njit(cache=True)
+@kernel()
 def cable_potential_energy(y, sy, n):
     """Elastic energy stored in the taut cables, sum of k_c (d_i - L)^2 / 2 [J]."""
     off = L.NX * n

@@ -16,20 +16,20 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
 
 from .. import layout as L
+from ..numerics import kernel
 
 
-@njit(cache=True)
-def paper_forces(u, sy, beta, fext):
+@kernel()
+def paper_forces(u, sy, beta_cs, fext):
     """External forces of eq. 8 on every quad: ``fext[i] = (-F_xi, -F_yi, +F_zi)`` [N].
 
     Parameters
     ----------
     u : (N, 4) inputs of all quads.
     sy : system vector (layout ``SY_*``).
-    beta : (N,) desired azimuths beta_j^d, rad (R4).
+    beta_cs : (N, 2) cos and sin of the desired azimuths beta_j^d (constants by R4).
     fext : (N, 3) output.
     """
     n = u.shape[0]
@@ -41,11 +41,11 @@ def paper_forces(u, sy, beta, fext):
     sum_y = 0.0
     sum_z = 0.0
     for j in range(n):
-        sum_x += math.cos(beta[j]) * u[j, src_x]
-        sum_y += math.sin(beta[j]) * u[j, src_y]
+        sum_x += beta_cs[j, 0] * u[j, src_x]
+        sum_y += beta_cs[j, 1] * u[j, src_y]
         sum_z += u[j, 0]
     for i in range(n):
         # sum over j != i: the full sum minus quad i's own term
-        fext[i, 0] = -(sum_x - math.cos(beta[i]) * u[i, src_x])
-        fext[i, 1] = -(sum_y - math.sin(beta[i]) * u[i, src_y])
+        fext[i, 0] = -(sum_x - beta_cs[i, 0] * u[i, src_x])
+        fext[i, 1] = -(sum_y - beta_cs[i, 1] * u[i, src_y])
         fext[i, 2] = sin_alpha * (sum_z - u[i, 0]) - weight

@@ -9,12 +9,12 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
 
 from .. import layout as L
+from ..numerics import kernel
 
 
-@njit(cache=True, inline="always")
+@kernel()
 def rotor_forces(u, qp):
     """Invert eq. 2: rotor thrusts F1..F4 [N] from u1 (N), u2, u3 (N), u4 (N m)."""
     d_sum = u[3] * qp[L.QP_B] / qp[L.QP_D]      # -F1 + F2 - F3 + F4
@@ -23,7 +23,7 @@ def rotor_forces(u, qp):
     return (0.5 * (f13 - u[2]), 0.5 * (f24 - u[1]), 0.5 * (f13 + u[2]), 0.5 * (f24 + u[1]))
 
 
-@njit(cache=True, inline="always")
+@kernel()
 def omega_r(u, qp):
     """Residual rotor speed Omega_r [rad/s] (SPEC R3).
 
@@ -39,7 +39,7 @@ def omega_r(u, qp):
             - math.sqrt(max(f3, 0.0) / b) + math.sqrt(max(f4, 0.0) / b))
 
 
-@njit(cache=True, inline="always")
+@kernel()
 def affine_terms(q, u1, fx_ext, fy_ext, fz_ext, om, qp):
     """Drift terms and input gains of eqs. 10-11 for one quad (SPEC §5, R2, R7).
 
@@ -87,7 +87,7 @@ def affine_terms(q, u1, fx_ext, fy_ext, fz_ext, om, qp):
             cphi * cth / m, arm / ix, arm / iy, 1.0 / iz, r_x, r_y)
 
 
-@njit(cache=True, inline="always")
+@kernel()
 def quad_derivative(q, u, fx_ext, fy_ext, fz_ext, qp, dq):
     """Time derivative of one quad's state under eq. 9 (eq. 1 plus an external force)."""
     om = omega_r(u, qp)
