@@ -10,7 +10,15 @@ from __future__ import annotations
 import math
 from typing import Annotated, Literal, Union
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Discriminator,
+    Field,
+    Tag,
+    field_validator,
+    model_validator,
+)
 
 PositiveFloat = Annotated[float, Field(gt=0.0)]
 NonNegFloat = Annotated[float, Field(ge=0.0)]
@@ -126,13 +134,23 @@ class WaypointsLeader(Section):
     @classmethod
     def _increasing(cls, points):
         times = [p.t for p in points]
-        if any(b <= a for a, b in zip(times, times[1:])):
+        if any(b <= a for a, b in zip(times, times[1:], strict=False)):
             raise ValueError(f"waypoint times must increase strictly, got {times}")
         return points
 
 
-Leader = Annotated[Union[RampLeader, HoverLeader, CircleLeader, WaypointsLeader],
-                   Field(discriminator="kind")]
+def _leader_kind(value) -> str | None:
+    # a leader mapping without ``kind`` is the default ramp leader, so that e.g.
+    # ``--set leader.velocity=[1, 0, 0]`` works on a scenario that names no leader
+    if isinstance(value, dict):
+        return value.get("kind", "ramp")
+    return getattr(value, "kind", None)
+
+
+Leader = Annotated[Union[Annotated[RampLeader, Tag("ramp")], Annotated[HoverLeader, Tag("hover")],
+                         Annotated[CircleLeader, Tag("circle")],
+                         Annotated[WaypointsLeader, Tag("waypoints")]],
+                   Discriminator(_leader_kind)]
 
 
 class PlantConfig(Section):

@@ -9,10 +9,10 @@ from __future__ import annotations
 import copy
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import Any, get_args
 
 import yaml
-from pydantic import ValidationError
+from pydantic import BaseModel, ValidationError
 
 from .config import Scenario
 
@@ -34,6 +34,10 @@ def _read_yaml(text: str, origin: str) -> dict[str, Any]:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
         problem = getattr(exc, "problem", None) or str(exc)
+        start = getattr(exc, "context_mark", None)
+        if start is not None and mark is not None and start.line != mark.line:
+            # e.g. an unclosed bracket is only noticed on a later line: name both
+            problem += f" ({getattr(exc, 'context', None) or 'started'} at line {start.line + 1})"
         raise ScenarioError(f"{origin}: YAML syntax error{where}: {problem}") from None
     if data is None:
         return {}
@@ -43,26 +47,37 @@ def _read_yaml(text: str, origin: str) -> dict[str, Any]:
     return data
 
 
-def _raw(source: str | Path, seen: tuple[str, ...] = ()) -> dict[str, Any]:
-    """The merged mapping of a shipped id or a YAML path, ``extends`` resolved."""
+def _raw(source: str | Path, seen: tuple[tuple[str, str], ...] = (),
+         base_dir: Path | None = None) -> dict[str, Any]:
+    """The merged mapping of a shipped id or a YAML path, ``extends`` resolved.
+
+    A relative ``extends`` path is looked up beside the file that names it first, then in the
+    working directory.
+    """
     source = str(source)
     if source in shipped_ids():
         text = (resources.files("quadpayload") / "scenarios" / f"{source}.yaml").read_text()
-        origin = f"scenario '{source}'"
+        origin, key, here = f"scenario '{source}'", source, None
     else:
         path = Path(source)
+        if base_dir is not None and not path.is_absolute() and (base_dir / path).is_file():
+            path = base_dir / path
         if not path.is_file():
             raise ScenarioError(f"scenario '{source}': no such file, and not a shipped id "
                                 f"(shipped: {', '.join(shipped_ids())})")
-        text = path.read_text()
-        origin = str(path)
-    if source in seen:
-        raise ScenarioError(f"{origin}: 'extends' forms a cycle: {' -> '.join(seen + (source,))}")
+        try:
+            text = path.read_text()
+        except (OSError, UnicodeDecodeError) as exc:
+            raise ScenarioError(f"{path}: cannot read the scenario file: {exc}") from None
+        origin, key, here = str(path), str(path.resolve()), path.parent
+    if key in (k for k, _ in seen):
+        chain = " -> ".join([name for _, name in seen] + [source])
+        raise ScenarioError(f"{origin}: 'extends' forms a cycle: {chain}")
     data = _read_yaml(text, origin)
     base = data.pop("extends", None)
     if base is None:
         return data
-    return deep_merge(_raw(base, seen + (source,)), data)
+    return deep_merge(_raw(base, seen + ((key, source),), here), data)
 
 
 def deep_merge(base: dict, over: dict) -> dict:
@@ -103,17 +118,100 @@ def parse_overrides(pairs: list[str] | None) -> dict[str, Any]:
     return out
 
 
+def _models_in(annotation: Any) -> list[type[BaseModel]]:
+    """The pydantic models a field annotation can hold (through Annotated, Union, list)."""
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return [annotation]
+    return [m for arg in get_args(annotation) for m in _models_in(arg)]
+
+
+def _split_loc(loc: tuple) -> tuple[str, str | None, str]:
+    """An error location as (dotted field path, union alternative or None, path inside it).
+
+    Pydantic puts the tag of a union member into the location (``controller.eta.
+    constrained-float``, ``leader.circle.radius``); these are not keys a user can write, so a
+    discriminated member's tag is dropped and a plain union's tag is returned separately.
+    """
+    path: list[str] = []
+    inner: list[str] = []
+    tag = None
+    models: list[type[BaseModel]] = [Scenario]
+    for part in loc:
+        out = inner if tag is not None else path
+        if isinstance(part, int):
+            out.append(f"item {part + 1}" if tag is not None else str(part))
+            continue
+        owner = next((m for m in models if any(part in (name, f.alias)
+                                               for name, f in m.model_fields.items())), None)
+        if owner is not None:
+            name = next(n for n, f in owner.model_fields.items() if part in (n, f.alias))
+            out.append(part)
+            models = _models_in(owner.model_fields[name].annotation)
+            continue
+        chosen = [m for m in models if "kind" in m.model_fields
+                  and part in get_args(m.model_fields["kind"].annotation)]
+        if chosen:  # a discriminated member ('circle' of the leader): not part of the key
+            models = chosen
+        elif models or tag is not None:  # a key this section does not have
+            out.append(part)
+            models = []
+        else:  # inside a plain field: the tag of one member of its union
+            tag = part
+    return ".".join(path), tag, ": ".join(inner)
+
+
+def _form(tag: str) -> str:
+    """A union member's tag in words (``tuple[constrained-float, ...]`` -> a list of 4)."""
+    if tag.startswith(("tuple[", "list[")):
+        depth, items = 0, 1
+        for ch in tag[tag.index("[") + 1:-1]:
+            depth += ch == "["
+            depth -= ch == "]"
+            items += ch == "," and depth == 0
+        if tag.startswith("list[") or tag.endswith("...]"):
+            return "a list"
+        return f"a list of {items}"
+    names = {"float": "a number", "int": "an integer", "str": "a string", "bool": "true/false",
+             "none": "null"}
+    return names.get(tag.removeprefix("constrained-"), tag)
+
+
 def format_validation_error(exc: ValidationError, origin: str) -> str:
-    lines = []
+    lines: list[str] = []
+    alternatives: dict[str, list[tuple[str, str]]] = {}
+    given_at: dict[str, Any] = {}
     for err in exc.errors():
-        loc = ".".join(str(p) for p in err["loc"])
+        loc, tag, inner = _split_loc(err["loc"])
         msg = err["msg"].removeprefix("Value error, ")
+        given = err.get("input")
         if err["type"] == "extra_forbidden":
             msg = "unknown key (not a field of this section)"
-        given = err.get("input")
+        elif err["type"] == "union_tag_invalid":
+            loc = f"{loc}.kind" if loc else "kind"
+            msg, given = f"must be one of {err['ctx']['expected_tags']}", err["ctx"]["tag"]
+        elif err["type"] == "union_tag_not_found":
+            msg = "must be a mapping with a 'kind'"
         shown = "" if err["type"] in ("extra_forbidden", "missing") or isinstance(given, dict) \
             else f" (got {given!r})"
+        if tag is not None:
+            # one alternative of a union (e.g. eta: a number or a list of 4): collected below
+            given_at.setdefault(loc, given)
+            where = f"{inner}: " if inner else ""
+            alternatives.setdefault(loc, []).append((_form(tag), f"{where}{msg}"))
+            if loc not in lines:
+                lines.append(loc)
+            continue
+        if loc and msg.startswith((f"{loc}.", f"{loc}:", f"{loc} ")):
+            loc = ""  # a section-level check whose message already names the field
         lines.append(f"{loc}: {msg}{shown}" if loc else f"{msg}{shown}")
+    for i, line in enumerate(lines):
+        if line in alternatives:
+            forms: dict[str, list[str]] = {}
+            for form, msg in alternatives[line]:
+                forms.setdefault(form, []).append(msg)
+            allowed = " or ".join(forms)
+            why = "; ".join(f"as {form}: {', '.join(msgs)}" for form, msgs in forms.items())
+            lines[i] = f"{line}: must be {allowed} (got {given_at[line]!r}); {why}"
     return f"{origin}: invalid scenario\n  " + "\n  ".join(lines)
 
 
