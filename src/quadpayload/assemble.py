@@ -28,6 +28,8 @@ def quad_vector(p: QuadrotorParams, plant: PlantConfig) -> np.ndarray:
     v[L.QP_D] = p.moment_factor
     v[L.QP_SY] = -1.0 if plant.y_sign == "rotation" else 1.0
     v[L.QP_OMEGA] = 0.0 if plant.omega_r == "zero" else 1.0
+    v[L.QP_INV_M] = 1.0 / p.mass
+    v[L.QP_INV_IX], v[L.QP_INV_IY], v[L.QP_INV_IZ] = 1.0 / p.ix, 1.0 / p.iy, 1.0 / p.iz
     return v
 
 

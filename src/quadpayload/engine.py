@@ -23,7 +23,7 @@ from . import layout as L
 from .numerics import kernel
 from .controllers.laws import control, plant_forces, true_f
 from .controllers.surfaces import lumped
-from .plants.quadrotor import quad_derivative
+from .plants.quadrotor import attitude_trig, quad_derivative
 
 
 def make_work(n: int, hidden_units: int, n_theta: int) -> L.Work:
@@ -35,20 +35,21 @@ def make_work(n: int, hidden_units: int, n_theta: int) -> L.Work:
         fmodel=np.zeros((n, 6)), gmodel=np.zeros((n, 4)), varpi=np.zeros(L.N_IN),
         sigma=np.zeros((n, max(hidden_units, 1))), col_a=np.zeros(n), col_b=np.zeros(n),
         col_c=np.zeros(n), u_scratch=np.zeros((n, 4)), rate_scratch=np.zeros(n_theta),
-        dense=np.zeros((2 * n, 2 * n)), dense_rhs=np.zeros(2 * n))
+        dense=np.zeros((2 * n, 2 * n)), dense_rhs=np.zeros(2 * n), trig=np.zeros((n, 6)))
 
 
 @kernel()
 def plant_derivative(y, u, model, work, dy):
     """Time derivative of the plant states (quads, payload) under inputs u (N, 4).
 
-    R6: all inputs are known before the interconnection forces are formed.
+    R6: all inputs are known before the interconnection forces are formed. Needs the attitude
+    trig of y in work.trig (left by :func:`control`, or computed by the caller).
     """
     n = u.shape[0]
     plant_forces(y, u, model, work)
     for i in range(n):
         b = L.NX * i
-        quad_derivative(y[b: b + L.NX], u[i], work.fext[i, 0], work.fext[i, 1],
+        quad_derivative(y[b: b + L.NX], work.trig[i], u[i], work.fext[i, 0], work.fext[i, 1],
                         work.fext[i, 2], model.qp, dy[b: b + L.NX])
     if model.sy[L.SY_PLANT] == L.PLANT_CABLE:
         off = L.NX * n
@@ -68,6 +69,7 @@ def closed_loop_rhs(t, y, model, work, u_held, rate_held, sampled, dy):
         u = u_held
         for k in range(rate_held.shape[0]):
             dy[n_plant + k] = rate_held[k]
+        attitude_trig(y, n, work.trig)
     else:
         u = work.u
         control(t, y, model, work, u, dy[n_plant:])

@@ -87,7 +87,7 @@ def formation_positions(leader_xy, *, n: int, cable_length: float, alpha: float,
     return leader_xy + payload_offset, leader_xy[..., None, :] + quad_offsets
 
 
-@kernel()
+@kernel(inline="always")
 def _min_jerk(tau):
     """Minimum-jerk blend s(tau) on [0, 1] and its first two derivatives in tau."""
     t2 = tau * tau
@@ -97,7 +97,7 @@ def _min_jerk(tau):
     return s, ds, dds
 
 
-@kernel()
+@kernel(inline="always")
 def leader_state(t, traj, out):
     """Leader's desired position, velocity, acceleration (world frame, m, m/s, m/s^2) and yaw,
     yaw rate, yaw acceleration at time ``t``, written to ``out[0:12]`` (layout ``R_*``).
@@ -165,7 +165,7 @@ def leader_state(t, traj, out):
                 out[L.R_PSIDD] = delta * dds
 
 
-@kernel()
+@kernel(inline="always")
 def quad_references(t, traj, quad_offsets, out):
     """Desired states of every quad at time ``t``: ``out`` is (N, NREF).
 

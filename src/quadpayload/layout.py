@@ -28,7 +28,7 @@ Model = namedtuple("Model", ["qp", "qn", "sy", "cp", "traj", "offsets", "beta_cs
 Work = namedtuple("Work", ["ref", "u", "fext", "tension", "pay_force", "e_pos", "e_vel",
                            "e_sum", "s", "brk", "fmodel", "gmodel", "varpi", "sigma",
                            "col_a", "col_b", "col_c", "u_scratch", "rate_scratch", "dense",
-                           "dense_rhs"])
+                           "dense_rhs", "trig"])
 
 # --- quad state (per quad) -------------------------------------------------------------------
 NX = 12
@@ -55,7 +55,11 @@ QP_B = 13       # lift coefficient b [N s^2]
 QP_D = 14       # force-to-moment factor d
 QP_SY = 15      # R2: sign of the sin(phi)cos(psi) term in y-acceleration (-1 rotation, +1 printed)
 QP_OMEGA = 16   # R3: 0 -> Omega_r = 0, 1 -> Omega_r from rotor speeds
-NQP = 17
+QP_INV_M = 17   # derived: 1/m, 1/I_x, 1/I_y, 1/I_z (the hot path multiplies, never divides)
+QP_INV_IX = 18
+QP_INV_IY = 19
+QP_INV_IZ = 20
+NQP = 21
 
 # --- system (formation, payload, interconnection) ---------------------------------------------
 SY_N = 0          # number of quads

@@ -24,7 +24,7 @@ from ..formation import quad_references
 from ..numerics import kernel, solve_in_place, switching
 from ..plants.cable import cable_forces
 from ..plants.paper import paper_forces
-from ..plants.quadrotor import affine_terms, omega_r
+from ..plants.quadrotor import affine_terms, attitude_trig, omega_r
 from .network import adaptation_rate, hidden_layer, network_inputs, network_outputs
 from .surfaces import position_axis, surfaces_and_brackets, tracking_errors
 
@@ -37,7 +37,7 @@ def surface_order(f_z, f_y, f_phi, f_x, f_theta, f_psi, pairing):
     return f_z, f_x, f_phi, f_y, f_theta, f_psi
 
 
-@kernel()
+@kernel(inline="always")
 def plant_forces(y, u, model, work):
     """External forces on every quad for inputs ``u`` (P1: eq. 8; P2: cables) -> work.fext."""
     if model.sy[L.SY_PLANT] == L.PLANT_PAPER:
@@ -46,19 +46,19 @@ def plant_forces(y, u, model, work):
         cable_forces(y, model.sy, work.fext, work.tension, work.pay_force)
 
 
-@kernel()
+@kernel(inline="always")
 def true_f(y, u, i, model, work, out):
     """The plant's true f1..f6 (surface order) of quad i under inputs u; needs work.fext."""
     q = y[L.NX * i: L.NX * i + L.NX]
     f_z, f_y, f_phi, f_x, f_theta, f_psi, _, _, _, _, _, _ = affine_terms(
-        q, u[i, 0], work.fext[i, 0], work.fext[i, 1], work.fext[i, 2], omega_r(u[i], model.qp),
+        q, work.trig[i], u[i, 0], work.fext[i, 0], work.fext[i, 1], work.fext[i, 2], omega_r(u[i], model.qp),
         model.qp)
     f = surface_order(f_z, f_y, f_phi, f_x, f_theta, f_psi, int(model.cp[L.CP_PAIRING]))
     for k in range(6):
         out[k] = f[k]
 
 
-@kernel()
+@kernel(inline="always")
 def _rank_one_solve(d, p, w, c, r, out):
     """Solve (diag(d) + c p w^T) x = r by Sherman-Morrison, O(N)."""
     n = d.shape[0]
@@ -88,7 +88,7 @@ def _known_paper(y, model, work, u):
     for i in range(n):
         q = y[L.NX * i: L.NX * i + L.NX]
         f_z, f_y, f_phi, f_x, f_theta, f_psi, g1, g3, g5, g6, r_x, r_y = affine_terms(
-            q, 0.0, 0.0, 0.0, 0.0, 0.0, qp)
+            q, work.trig[i], 0.0, 0.0, 0.0, 0.0, 0.0, qp)
         work.col_a[i] = g1 - c_z
         work.col_b[i] = 1.0
         work.col_c[i] = work.brk[i, 0] / cp[a] - f_z + weight_acc
@@ -100,7 +100,7 @@ def _known_paper(y, model, work, u):
     for i in range(n):
         q = y[L.NX * i: L.NX * i + L.NX]
         f_z, f_y, f_phi, f_x, f_theta, f_psi, g1, g3, g5, g6, r_x, r_y = affine_terms(
-            q, u[i, 0], 0.0, 0.0, 0.0, 0.0, qp)
+            q, work.trig[i], u[i, 0], 0.0, 0.0, 0.0, 0.0, qp)
         for ch in range(2):
             base = a + 4 * (ch + 1)
             f_pos = f_y if position_axis(ch, pairing) == 1 else f_x
@@ -163,7 +163,8 @@ def control(t, y, model, work, u, theta_rate):
     """Inputs ``u`` (N, 4) of every quad at (t, y) and, for the NSMC, the weight rates.
 
     ``theta_rate`` has the length of the network-weight block of y (empty otherwise).
-    Also leaves s (work.s) and the model f (work.fmodel) for the diagnostics.
+    Also leaves the attitude trig (work.trig), s (work.s) and the model f (work.fmodel) for
+    the plant and the diagnostics at the same state.
     """
     qp = model.qp
     qn = model.qn
@@ -171,6 +172,7 @@ def control(t, y, model, work, u, theta_rate):
     cp = model.cp
     n = u.shape[0]
     kind = int(cp[L.CP_KIND])
+    attitude_trig(y, n, work.trig)
     if kind == L.CTRL_NONE:
         for i in range(n):
             for k in range(4):
@@ -213,7 +215,7 @@ def control(t, y, model, work, u, theta_rate):
         fz = work.fext[i, 2] if kind == L.CTRL_SMC_KNOWN else 0.0
         # controller models use Omega_r = 0 (exact under the default R3 mode)
         f_z, f_y, f_phi, f_x, f_theta, f_psi, g1, g3, g5, g6, r_x, r_y = affine_terms(
-            q, 0.0, fx, fy, fz, 0.0, params)
+            q, work.trig[i], 0.0, fx, fy, fz, 0.0, params)
         fm = work.fmodel[i]
         if kind == L.CTRL_NSMC:
             network_inputs(y, i, n, work.ref[i], work.e_pos, work.e_vel, work.e_sum, cp,

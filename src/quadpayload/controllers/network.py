@@ -28,7 +28,7 @@ def hidden_weights(rng: np.random.Generator, n_quads: int, hidden_units: int) ->
     return rng.uniform(-1.0, 1.0, size=(n_quads, L.N_IN, hidden_units))
 
 
-@kernel()
+@kernel(inline="always")
 def network_inputs(y, i, n, ref, e_pos, e_vel, e_sum, cp, out):
     """Inputs varpi_i of quad i (Remark 3.3, R12), scaled to O(1).
 
@@ -55,7 +55,7 @@ def network_inputs(y, i, n, ref, e_pos, e_vel, e_sum, cp, out):
     out[18] = 1.0
 
 
-@kernel(fastmath=True)
+@kernel()
 def hidden_layer(H_i, varpi, out):
     """sigma(H^T varpi) with tanh activation; H_i is (n, h), out (h,)."""
     h = out.shape[0]
@@ -69,7 +69,7 @@ def hidden_layer(H_i, varpi, out):
         out[j] = tanh(out[j])
 
 
-@kernel(fastmath=True)
+@kernel()
 def network_outputs(theta, off, sigma, out):
     """f_hat_k = theta_hat_k^T sigma, eq. 24; theta_hat_k at ``theta[off + k*h : off + (k+1)*h]``."""
     h = sigma.shape[0]
@@ -81,7 +81,7 @@ def network_outputs(theta, off, sigma, out):
         out[k] = acc
 
 
-@kernel(fastmath=True)
+@kernel()
 def adaptation_rate(theta, off, sigma, s, cp, out, out_off):
     """d theta_hat_k / dt = gamma (sign a_k s_c(k) sigma - k_n theta_hat_k), eq. 27 with R14.
 

@@ -51,7 +51,7 @@ def position_axis(channel, pairing):
     return 0 if channel == 0 else 1
 
 
-@kernel()
+@kernel(inline="always")
 def tracking_errors(y, refs, n, e_pos, e_vel):
     """Position and velocity errors, desired - actual (SPEC convention), for every quad [m, m/s]."""
     for i in range(n):
@@ -61,7 +61,7 @@ def tracking_errors(y, refs, n, e_pos, e_vel):
             e_vel[i, a] = refs[i, L.R_VEL + a] - y[b + 6 + a]
 
 
-@kernel()
+@kernel(inline="always")
 def surfaces_and_brackets(q, ref, e_pos, e_vel, cp, out_s, out_b):
     """Surfaces s1..s4 (eq. 13) of one quad and the f-free parts of the brackets of eq. 15.
 

@@ -21,7 +21,7 @@ from .. import layout as L
 from ..numerics import kernel
 
 
-@kernel()
+@kernel(inline="always")
 def paper_forces(u, sy, beta_cs, fext):
     """External forces of eq. 8 on every quad: ``fext[i] = (-F_xi, -F_yi, +F_zi)`` [N].
 

@@ -11,10 +11,10 @@ import math
 
 
 from .. import layout as L
-from ..numerics import kernel
+from ..numerics import kernel, sincos
 
 
-@kernel()
+@kernel(inline="always")
 def rotor_forces(u, qp):
     """Invert eq. 2: rotor thrusts F1..F4 [N] from u1 (N), u2, u3 (N), u4 (N m)."""
     d_sum = u[3] * qp[L.QP_B] / qp[L.QP_D]      # -F1 + F2 - F3 + F4
@@ -23,7 +23,7 @@ def rotor_forces(u, qp):
     return (0.5 * (f13 - u[2]), 0.5 * (f24 - u[1]), 0.5 * (f13 + u[2]), 0.5 * (f24 + u[1]))
 
 
-@kernel()
+@kernel(inline="always")
 def omega_r(u, qp):
     """Residual rotor speed Omega_r [rad/s] (SPEC R3).
 
@@ -39,13 +39,27 @@ def omega_r(u, qp):
             - math.sqrt(max(f3, 0.0) / b) + math.sqrt(max(f4, 0.0) / b))
 
 
-@kernel()
-def affine_terms(q, u1, fx_ext, fy_ext, fz_ext, om, qp):
+@kernel(inline="always")
+def attitude_trig(y, n, trig):
+    """cos and sin of every quad's roll, pitch and yaw: ``trig[i] = (c_phi, s_phi, c_theta,
+    s_theta, c_psi, s_psi)``. Computed once per right-hand-side evaluation and shared by the
+    plant and the controller, which see the same state."""
+    for i in range(n):
+        b = L.NX * i
+        for a in range(3):
+            s, c = sincos(y[b + L.PHI + a])
+            trig[i, 2 * a] = c
+            trig[i, 2 * a + 1] = s
+
+
+@kernel(inline="always")
+def affine_terms(q, cs, u1, fx_ext, fy_ext, fz_ext, om, qp):
     """Drift terms and input gains of eqs. 10-11 for one quad (SPEC §5, R2, R7).
 
     Parameters
     ----------
     q : (12,) state of the quad (layout ``X..PSID``).
+    cs : (6,) its attitude trig from :func:`attitude_trig`.
     u1 : total thrust [N]; the horizontal accelerations contain it (so u1 comes first).
     fx_ext, fy_ext, fz_ext : external force on the quad, world frame [N]
         (P1: (-F_x, -F_y, +F_z) of eq. 8; P2: the cable force).
@@ -60,39 +74,43 @@ def affine_terms(q, u1, fx_ext, fy_ext, fz_ext, om, qp):
     these are the SPEC's f1..f6 in order. f_x and f_y contain u1 (eq. 11); ``r_x = df_x/du1``
     and ``r_y = df_y/du1`` let a controller evaluate them before it knows u1.
     """
-    m = qp[L.QP_M]
+    inv_m = qp[L.QP_INV_M]
     arm = qp[L.QP_ARM]
     ix = qp[L.QP_IX]
     iy = qp[L.QP_IY]
     iz = qp[L.QP_IZ]
-    cphi = math.cos(q[L.PHI])
-    sphi = math.sin(q[L.PHI])
-    cth = math.cos(q[L.THETA])
-    sth = math.sin(q[L.THETA])
-    cpsi = math.cos(q[L.PSI])
-    spsi = math.sin(q[L.PSI])
+    inv_ix = qp[L.QP_INV_IX]
+    inv_iy = qp[L.QP_INV_IY]
+    inv_iz = qp[L.QP_INV_IZ]
+    cphi = cs[0]
+    sphi = cs[1]
+    cth = cs[2]
+    sth = cs[3]
+    cpsi = cs[4]
+    spsi = cs[5]
     phid = q[L.PHID]
     thd = q[L.THETAD]
     psid = q[L.PSID]
-    f_z = -qp[L.QP_G] - qp[L.QP_K3] * q[L.ZD] / m + fz_ext / m
-    r_x = (cphi * sth * cpsi + sphi * spsi) / m
+    f_z = -qp[L.QP_G] + (fz_ext - qp[L.QP_K3] * q[L.ZD]) * inv_m
+    r_x = (cphi * sth * cpsi + sphi * spsi) * inv_m
     # R2: s_y = -1 is the ZYX rotation; the paper prints +1
-    r_y = (cphi * sth * spsi + qp[L.QP_SY] * sphi * cpsi) / m
-    f_x = r_x * u1 + (fx_ext - qp[L.QP_K1] * q[L.XD]) / m
-    f_y = r_y * u1 + (fy_ext - qp[L.QP_K2] * q[L.YD]) / m
-    f_phi = (thd * psid * (iy - iz) + qp[L.QP_JR] * thd * om - qp[L.QP_K4] * arm * phid) / ix
-    f_theta = (psid * phid * (iz - ix) + qp[L.QP_JR] * phid * om - qp[L.QP_K5] * arm * thd) / iy
-    f_psi = (phid * thd * (ix - iy) - qp[L.QP_K6] * psid) / iz
+    r_y = (cphi * sth * spsi + qp[L.QP_SY] * sphi * cpsi) * inv_m
+    f_x = r_x * u1 + (fx_ext - qp[L.QP_K1] * q[L.XD]) * inv_m
+    f_y = r_y * u1 + (fy_ext - qp[L.QP_K2] * q[L.YD]) * inv_m
+    f_phi = (thd * psid * (iy - iz) + qp[L.QP_JR] * thd * om - qp[L.QP_K4] * arm * phid) * inv_ix
+    f_theta = (psid * phid * (iz - ix) + qp[L.QP_JR] * phid * om
+               - qp[L.QP_K5] * arm * thd) * inv_iy
+    f_psi = (phid * thd * (ix - iy) - qp[L.QP_K6] * psid) * inv_iz
     return (f_z, f_y, f_phi, f_x, f_theta, f_psi,
-            cphi * cth / m, arm / ix, arm / iy, 1.0 / iz, r_x, r_y)
+            cphi * cth * inv_m, arm * inv_ix, arm * inv_iy, inv_iz, r_x, r_y)
 
 
-@kernel()
-def quad_derivative(q, u, fx_ext, fy_ext, fz_ext, qp, dq):
+@kernel(inline="always")
+def quad_derivative(q, cs, u, fx_ext, fy_ext, fz_ext, qp, dq):
     """Time derivative of one quad's state under eq. 9 (eq. 1 plus an external force)."""
     om = omega_r(u, qp)
     f_z, f_y, f_phi, f_x, f_theta, f_psi, g1, g3, g5, g6, _, _ = affine_terms(
-        q, u[0], fx_ext, fy_ext, fz_ext, om, qp)
+        q, cs, u[0], fx_ext, fy_ext, fz_ext, om, qp)
     for k in range(6):
         dq[k] = q[6 + k]
     dq[L.XD] = f_x
