@@ -40,7 +40,7 @@ def scenario_for(plant: str, controller: str, n: int, t_final: float):
     return qp.load_scenario(base, over)
 
 
-def timed(scn, repeats: int = 3) -> tuple[float, "qp.Result"]:
+def timed(scn, repeats: int = 3) -> tuple[float, qp.Result]:
     best, result = np.inf, None
     for _ in range(repeats):
         t0 = time.perf_counter()

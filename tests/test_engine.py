@@ -197,12 +197,6 @@ def test_divergent_run_returns_its_status_not_nans(mode):
     assert t < 3.0
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "simulation._run_rk45: the divergence event is a +-1 step function, so solve_ivp's root "
-    "finder stops just BEFORE the limit (|z| = 999.99999 m); check_state(y_event) then "
-    "returns completed, and `int(code) if code else L.ST_NONFINITE` (simulation.py:92) "
-    "reports 'non-finite state: controller or payload state' with quad = state = -1 "
-    "instead of quad 3, state z, position beyond 1 km"))
 def test_divergent_run_rk45_names_the_quad_and_state():
     r = simulate(load_scenario("paper-nsmc", {"sim.t_final": 5.0, "sim.integrator": "rk45",
                                               "controller.adaptation_sign": "paper"}))

@@ -44,6 +44,7 @@ def system_vector(s: Scenario) -> np.ndarray:
     v[L.SY_N] = s.formation.n
     v[L.SY_L] = s.cable.length
     v[L.SY_ALPHA] = s.formation.alpha
+    v[L.SY_SIN_ALPHA] = np.sin(s.formation.alpha)
     v[L.SY_ML] = s.payload.mass
     v[L.SY_PLANT] = L.PLANT_PAPER if s.plant.model == "paper" else L.PLANT_CABLE
     # R5: "channel" takes F_x from the input of the channel that controls x

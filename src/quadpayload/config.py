@@ -162,8 +162,8 @@ class PlantConfig(Section):
     force_mapping: Literal["channel", "literal"] = Field("channel", description="R5 (P1)")
 
 
-EtaLike = Union[PositiveFloat, tuple[PositiveFloat, PositiveFloat, PositiveFloat, PositiveFloat]]
-EpsLike = Union[NonNegFloat, tuple[NonNegFloat, NonNegFloat, NonNegFloat, NonNegFloat]]
+EtaLike = PositiveFloat | tuple[PositiveFloat, PositiveFloat, PositiveFloat, PositiveFloat]
+EpsLike = NonNegFloat | tuple[NonNegFloat, NonNegFloat, NonNegFloat, NonNegFloat]
 GAIN_PROFILES = {"default": 5.0, "paper-magnitudes": 50.0}
 
 
@@ -243,6 +243,9 @@ class SimConfig(Section):
         ratio = self.t_final / self.dt
         if ratio < 1.0:
             raise ValueError(f"sim.dt ({self.dt} s) must not exceed sim.t_final ({self.t_final} s)")
+        if abs(ratio - round(ratio)) > 1e-6 * ratio:
+            raise ValueError(f"sim.t_final ({self.t_final} s) must be a whole number of "
+                             f"sim.dt ({self.dt} s) steps")
         log = self.log_interval / self.dt
         if abs(log - round(log)) > 1e-6 * max(1.0, log) or round(log) < 1:
             raise ValueError(f"sim.log_interval ({self.log_interval} s) must be a whole multiple "

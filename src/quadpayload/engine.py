@@ -20,9 +20,9 @@ import math
 import numpy as np
 
 from . import layout as L
-from .numerics import kernel
 from .controllers.laws import control, plant_forces, true_f
 from .controllers.surfaces import lumped
+from .numerics import kernel
 from .plants.quadrotor import attitude_trig, quad_derivative
 
 
@@ -35,10 +35,11 @@ def make_work(n: int, hidden_units: int, n_theta: int) -> L.Work:
         fmodel=np.zeros((n, 6)), gmodel=np.zeros((n, 4)), varpi=np.zeros(L.N_IN),
         sigma=np.zeros((n, max(hidden_units, 1))), col_a=np.zeros(n), col_b=np.zeros(n),
         col_c=np.zeros(n), u_scratch=np.zeros((n, 4)), rate_scratch=np.zeros(n_theta),
-        dense=np.zeros((2 * n, 2 * n)), dense_rhs=np.zeros(2 * n), trig=np.zeros((n, 6)))
+        dense=np.zeros((2 * n, 2 * n)), dense_rhs=np.zeros(2 * n), trig=np.zeros((n, 6)),
+        angles=np.zeros(3 * n))
 
 
-@kernel()
+@kernel(inline="always")
 def plant_derivative(y, u, model, work, dy):
     """Time derivative of the plant states (quads, payload) under inputs u (N, 4).
 
@@ -59,7 +60,7 @@ def plant_derivative(y, u, model, work, dy):
             dy[off + 3 + a] = work.pay_force[a] * inv_ml
 
 
-@kernel()
+@kernel(inline="always")
 def closed_loop_rhs(t, y, model, work, u_held, rate_held, sampled, dy):
     """dy/dt of the closed loop. Continuous mode evaluates the controller at (t, y); sampled mode
     applies the held inputs and weight rates."""
@@ -69,7 +70,7 @@ def closed_loop_rhs(t, y, model, work, u_held, rate_held, sampled, dy):
         u = u_held
         for k in range(rate_held.shape[0]):
             dy[n_plant + k] = rate_held[k]
-        attitude_trig(y, n, work.trig)
+        attitude_trig(y, n, work.angles, work.trig)
     else:
         u = work.u
         control(t, y, model, work, u, dy[n_plant:])
@@ -116,6 +117,38 @@ def check_state(y, n, has_payload):
             if abs(y[off + k]) > L.POSITION_LIMIT:
                 return L.ST_POSITION, -1, k
     return L.ST_COMPLETED, -1, -1
+
+
+@kernel()
+def divergence_margin(y, n, has_payload):
+    """Smallest distance to a divergence limit (rad or m) with the status, quad and state it
+    belongs to; negative past a limit, -inf for a non-finite state. A continuous event function
+    for adaptive solvers, whose root lands on the limit itself."""
+    best = math.inf
+    status, quad, state = L.ST_COMPLETED, -1, -1
+    for i in range(n):
+        b = L.NX * i
+        for k in range(L.NX):
+            if not math.isfinite(y[b + k]):
+                return -math.inf, L.ST_NONFINITE, i, k
+        for k in (L.PHI, L.THETA):
+            m = L.ATTITUDE_LIMIT - abs(y[b + k])
+            if m < best:
+                best, status, quad, state = m, L.ST_ATTITUDE, i, k
+        for k in range(3):
+            m = L.POSITION_LIMIT - abs(y[b + k])
+            if m < best:
+                best, status, quad, state = m, L.ST_POSITION, i, k
+    for k in range(L.NX * n, y.shape[0]):
+        if not math.isfinite(y[k]):
+            return -math.inf, L.ST_NONFINITE, -1, k - L.NX * n
+    if has_payload:
+        off = L.NX * n
+        for k in range(3):
+            m = L.POSITION_LIMIT - abs(y[off + k])
+            if m < best:
+                best, status, quad, state = m, L.ST_POSITION, -1, k
+    return best, status, quad, state
 
 
 @kernel()
@@ -177,15 +210,21 @@ def _log_row(t, y, sampled, u_held, model, work, log_t, log_y, log_diag, idx):
             log_diag[idx, i, L.NDIAG + k] = work.ref[i, k]
 
 
+# classical RK4 tableau: stage nodes and final weights
+RK4_NODES = (0.0, 0.5, 0.5, 1.0)
+RK4_WEIGHTS = (1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0)
+
+
 @kernel()
 def integrate_rk4(y, t0, dt, step_begin, step_end, sample_every, log_every, model, work,
-                  u_held, rate_held, k1, k2, k3, k4, ytmp, log_t, log_y, log_diag, log_idx):
+                  u_held, rate_held, stages, ytmp, log_t, log_y, log_diag, log_idx):
     """Advance ``y`` in place from step ``step_begin`` to ``step_end`` by classical RK4.
 
-    ``sample_every = 0`` selects continuous control; otherwise the controller runs at steps that
-    are multiples of it. Logged at steps that are multiples of ``log_every`` (into row
-    ``log_idx[0]``, incremented). Returns (status, quad, state, step) at the first divergence,
-    or (ST_COMPLETED, -1, -1, step_end). The chunked interface lets Python show progress.
+    ``stages`` is a (4, ny) scratch array. ``sample_every = 0`` selects continuous control;
+    otherwise the controller runs at steps that are multiples of it. Logged at steps that are
+    multiples of ``log_every`` (into row ``log_idx[0]``, incremented). Returns
+    (status, quad, state, step) at the first divergence, or (ST_COMPLETED, -1, -1, step_end).
+    The chunked interface lets Python show progress between calls.
     """
     n = u_held.shape[0]
     has_payload = model.sy[L.SY_PLANT] == L.PLANT_CABLE
@@ -198,18 +237,20 @@ def integrate_rk4(y, t0, dt, step_begin, step_end, sample_every, log_every, mode
         if step % log_every == 0:
             _log_row(t, y, sampled, u_held, model, work, log_t, log_y, log_diag, log_idx[0])
             log_idx[0] += 1
-        closed_loop_rhs(t, y, model, work, u_held, rate_held, sampled, k1)
+        # one call site for the right-hand side, so that it is inlined once
+        for st in range(4):
+            if st > 0:
+                h = RK4_NODES[st] * dt
+                for k in range(ny):
+                    ytmp[k] = y[k] + h * stages[st - 1, k]
+            else:
+                for k in range(ny):
+                    ytmp[k] = y[k]
+            closed_loop_rhs(t + RK4_NODES[st] * dt, ytmp, model, work, u_held, rate_held,
+                            sampled, stages[st])
         for k in range(ny):
-            ytmp[k] = y[k] + 0.5 * dt * k1[k]
-        closed_loop_rhs(t + 0.5 * dt, ytmp, model, work, u_held, rate_held, sampled, k2)
-        for k in range(ny):
-            ytmp[k] = y[k] + 0.5 * dt * k2[k]
-        closed_loop_rhs(t + 0.5 * dt, ytmp, model, work, u_held, rate_held, sampled, k3)
-        for k in range(ny):
-            ytmp[k] = y[k] + dt * k3[k]
-        closed_loop_rhs(t + dt, ytmp, model, work, u_held, rate_held, sampled, k4)
-        for k in range(ny):
-            ytmp[k] = y[k] + dt / 6.0 * (k1[k] + 2.0 * k2[k] + 2.0 * k3[k] + k4[k])
+            ytmp[k] = y[k] + dt * (RK4_WEIGHTS[0] * stages[0, k] + RK4_WEIGHTS[1] * stages[1, k]
+                                   + RK4_WEIGHTS[2] * stages[2, k] + RK4_WEIGHTS[3] * stages[3, k])
         status, quad, state = check_state(ytmp, n, has_payload)
         if status != L.ST_COMPLETED:
             return status, quad, state, step + 1

@@ -37,7 +37,8 @@ def formation_offsets(n: int, cable_length: float, alpha: float, beta_leader: fl
     """Constant x-y offsets of the payload and of every quad from the leader.
 
     Eq. 3: ``L_xy = L sin(alpha)``; eq. 6 with the sign resolved by SPEC R0b:
-    ``p_P = p_L - L_xy (cos beta_L, sin beta_L)``; eq. 7: ``p_i = p_P + L_xy (cos beta_i, sin beta_i)``.
+    ``p_P = p_L - L_xy (cos beta_L, sin beta_L)``;
+    eq. 7: ``p_i = p_P + L_xy (cos beta_i, sin beta_i)``.
 
     Returns
     -------
@@ -118,7 +119,8 @@ def leader_state(t, traj, out):
             out[L.R_POS + a] = traj[p + a] + traj[p + 3 + a] * t
             out[L.R_VEL + a] = traj[p + 3 + a]
     elif kind == L.TRAJ_CIRCLE:
-        cx, cy, z, r, w, ph = traj[p], traj[p + 1], traj[p + 2], traj[p + 3], traj[p + 4], traj[p + 5]
+        cx, cy, z = traj[p], traj[p + 1], traj[p + 2]
+        r, w, ph = traj[p + 3], traj[p + 4], traj[p + 5]
         c = math.cos(w * t + ph)
         s = math.sin(w * t + ph)
         out[L.R_POS + 0] = cx + r * c

@@ -21,14 +21,14 @@ from collections import namedtuple
 # --- bundles passed to the kernels ------------------------------------------------------------
 # Model: everything constant during a run. qp/qn: plant's and controller's quadrotor parameters
 # (QP_*); sy: system (SY_*); cp: controller (CP_*); traj: leader trajectory (TR_*); offsets:
-# (N, 2) formation offsets from the leader [m]; beta_cs: (N, 2) cos, sin of the azimuths; H: (N, N_IN, h) fixed
-# hidden weights of the NSMC (shape (N, N_IN, 1) of zeros otherwise).
+# (N, 2) formation offsets from the leader [m]; beta_cs: (N, 2) cos, sin of the azimuths;
+# H: (N, N_IN, h) fixed hidden weights of the NSMC (shape (N, N_IN, 1) of zeros otherwise).
 Model = namedtuple("Model", ["qp", "qn", "sy", "cp", "traj", "offsets", "beta_cs", "H"])
 # Work: preallocated scratch arrays, so the hot loop never allocates (see engine.make_work).
 Work = namedtuple("Work", ["ref", "u", "fext", "tension", "pay_force", "e_pos", "e_vel",
                            "e_sum", "s", "brk", "fmodel", "gmodel", "varpi", "sigma",
                            "col_a", "col_b", "col_c", "u_scratch", "rate_scratch", "dense",
-                           "dense_rhs", "trig"])
+                           "dense_rhs", "trig", "angles"])
 
 # --- quad state (per quad) -------------------------------------------------------------------
 NX = 12
@@ -77,7 +77,8 @@ SY_CG = 11        # ground damping [N s/m]
 SY_MUG = 12       # ground viscous friction [N s/m] (horizontal, while in contact)
 SY_G = 13         # gravity for the payload [m/s^2]
 SY_FY_SRC = 14    # R5: the same for F_y
-NSY = 15
+SY_SIN_ALPHA = 15  # derived: sin(alpha^d)
+NSY = 16
 
 PLANT_PAPER = 0
 PLANT_CABLE = 1

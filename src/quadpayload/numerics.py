@@ -6,7 +6,6 @@ import math
 
 from numba import njit
 
-
 # LLVM fast-math flags that allow reassociation (vectorised reductions) and fused multiply-add
 # but keep NaN and infinity semantics, so that the divergence check still sees a non-finite state.
 FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}

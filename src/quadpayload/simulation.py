@@ -10,8 +10,7 @@ from scipy.integrate import solve_ivp
 from . import layout as L
 from .assemble import Assembly, assemble
 from .config import Scenario
-from .engine import (_log_row, check_state, integrate_rk4, log_sample, make_work,
-                     rhs_function)
+from .engine import _log_row, divergence_margin, integrate_rk4, log_sample, make_work, rhs_function
 from .results import Result, RunStatus
 
 
@@ -23,12 +22,13 @@ def _log_buffers(a: Assembly, n_log: int):
 def _run_rk4(s: Scenario, a: Assembly, progress: bool):
     sim = s.sim
     n_steps, log_every = sim.n_steps, sim.log_every
-    n_log = n_steps // log_every + 1
+    n_log = n_steps // log_every + 1 + (1 if n_steps % log_every else 0)
     log_t, log_y, log_diag = _log_buffers(a, n_log)
     work = make_work(a.n, a.hidden_units, a.n_theta)
     y = a.y0.copy()
     ny = y.size
-    k1, k2, k3, k4, ytmp = (np.zeros(ny) for _ in range(5))
+    stages = np.zeros((4, ny))
+    ytmp = np.zeros(ny)
     u_held = np.zeros((a.n, 4))
     rate_held = np.zeros(a.n_theta)
     log_idx = np.zeros(1, dtype=np.int64)
@@ -48,7 +48,7 @@ def _run_rk4(s: Scenario, a: Assembly, progress: bool):
             end = min(step + chunk, n_steps)
             code, quad, state, at = integrate_rk4(
                 y, 0.0, sim.dt, step, end, sim.sample_every, log_every, a.model, work,
-                u_held, rate_held, k1, k2, k3, k4, ytmp, log_t, log_y, log_diag, log_idx)
+                u_held, rate_held, stages, ytmp, log_t, log_y, log_diag, log_idx)
             if bar is not None:
                 bar.update(round((at - step) * sim.dt, 6))
             if code != L.ST_COMPLETED:
@@ -56,8 +56,8 @@ def _run_rk4(s: Scenario, a: Assembly, progress: bool):
                 break
             step = end
         else:
-            # log the final state too when it falls on the log grid
-            if n_steps % log_every == 0 and log_idx[0] < n_log:
+            # the final state is always logged, on the log grid or not
+            if log_idx[0] < n_log:
                 _log_row(n_steps * sim.dt, y, sim.sample_every > 0, u_held, a.model, work,
                          log_t, log_y, log_diag, log_idx[0])
                 log_idx[0] += 1
@@ -75,21 +75,22 @@ def _run_rk45(s: Scenario, a: Assembly):
     fun = rhs_function(a.model, work, a.n_theta)
     t_eval = np.arange(sim.n_steps // sim.log_every + 1) * sim.log_interval
     t_eval = t_eval[t_eval <= sim.t_final + 1e-12]
+    if t_eval[-1] < sim.t_final - 1e-12:
+        t_eval = np.append(t_eval, sim.t_final)
 
     def diverged(t, y):
-        code, _, _ = check_state(y, a.n, a.has_payload)
-        return -1.0 if code != L.ST_COMPLETED else 1.0
+        return divergence_margin(y, a.n, a.has_payload)[0]
 
     diverged.terminal = True
     sol = solve_ivp(fun, (0.0, sim.t_final), a.y0, method="RK45", t_eval=t_eval,
                     max_step=sim.max_step, rtol=sim.rtol, atol=sim.atol, events=diverged)
     status = RunStatus()
-    if sol.status == 1 or not sol.success:
-        y_end = sol.y_events[0][0] if sol.status == 1 and len(sol.y_events[0]) else sol.y[:, -1]
-        code, quad, state = check_state(y_end, a.n, a.has_payload)
-        t_end = float(sol.t_events[0][0]) if sol.status == 1 and len(sol.t_events[0]) \
-            else float(sol.t[-1])
-        status = RunStatus(int(code) if code else L.ST_NONFINITE, int(quad), int(state), t_end)
+    if sol.status == 1 and len(sol.t_events[0]):
+        # the event root lies on the limit: name the component that reached it
+        _, code, quad, state = divergence_margin(sol.y_events[0][0], a.n, a.has_payload)
+        status = RunStatus(int(code), int(quad), int(state), float(sol.t_events[0][0]))
+    elif not sol.success:
+        status = RunStatus(L.ST_NONFINITE, -1, -1, float(sol.t[-1]) if sol.t.size else 0.0)
     T = sol.t.size
     log_t, log_y, log_diag = _log_buffers(a, T)
     for k in range(T):

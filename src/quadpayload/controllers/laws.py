@@ -16,9 +16,6 @@ Every law writes the f it used (surface order) to ``work.fmodel`` for the diagno
 
 from __future__ import annotations
 
-import math
-
-
 from .. import layout as L
 from ..formation import quad_references
 from ..numerics import kernel, solve_in_place, switching
@@ -51,7 +48,8 @@ def true_f(y, u, i, model, work, out):
     """The plant's true f1..f6 (surface order) of quad i under inputs u; needs work.fext."""
     q = y[L.NX * i: L.NX * i + L.NX]
     f_z, f_y, f_phi, f_x, f_theta, f_psi, _, _, _, _, _, _ = affine_terms(
-        q, work.trig[i], u[i, 0], work.fext[i, 0], work.fext[i, 1], work.fext[i, 2], omega_r(u[i], model.qp),
+        q, work.trig[i], u[i, 0], work.fext[i, 0], work.fext[i, 1], work.fext[i, 2],
+        omega_r(u[i], model.qp),
         model.qp)
     f = surface_order(f_z, f_y, f_phi, f_x, f_theta, f_psi, int(model.cp[L.CP_PAIRING]))
     for k in range(6):
@@ -82,7 +80,7 @@ def _known_paper(y, model, work, u):
     m = qp[L.QP_M]
     pairing = int(cp[L.CP_PAIRING])
     a = L.CP_A
-    c_z = math.sin(sy[L.SY_ALPHA]) / m
+    c_z = sy[L.SY_SIN_ALPHA] / m
     weight_acc = sy[L.SY_ML] * sy[L.SY_G] / m
     # u1: g1_i u1_i + c_z sum_{j!=i} u1_j = b1_i / a11 - f_z0_i + m_L g / m
     for i in range(n):
@@ -105,7 +103,8 @@ def _known_paper(y, model, work, u):
             base = a + 4 * (ch + 1)
             f_pos = f_y if position_axis(ch, pairing) == 1 else f_x
             f_ang = f_phi if ch == 0 else f_theta
-            work.u_scratch[i, 1 + ch] = work.brk[i, 1 + ch] - cp[base] * f_pos - cp[base + 2] * f_ang
+            work.u_scratch[i, 1 + ch] = (work.brk[i, 1 + ch] - cp[base] * f_pos
+                                         - cp[base + 2] * f_ang)
         work.u_scratch[i, 3] = (work.brk[i, 3] - cp[a + 12] * f_psi) / (cp[a + 12] * g6)
         work.gmodel[i, 1] = g3
         work.gmodel[i, 2] = g5
@@ -172,7 +171,7 @@ def control(t, y, model, work, u, theta_rate):
     cp = model.cp
     n = u.shape[0]
     kind = int(cp[L.CP_KIND])
-    attitude_trig(y, n, work.trig)
+    attitude_trig(y, n, work.angles, work.trig)
     if kind == L.CTRL_NONE:
         for i in range(n):
             for k in range(4):

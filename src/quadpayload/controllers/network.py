@@ -71,7 +71,10 @@ def hidden_layer(H_i, varpi, out):
 
 @kernel()
 def network_outputs(theta, off, sigma, out):
-    """f_hat_k = theta_hat_k^T sigma, eq. 24; theta_hat_k at ``theta[off + k*h : off + (k+1)*h]``."""
+    """f_hat_k = theta_hat_k^T sigma, eq. 24.
+
+    theta_hat_k lies at ``theta[off + k*h : off + (k+1)*h]``.
+    """
     h = sigma.shape[0]
     for k in range(L.N_OUT):
         acc = 0.0

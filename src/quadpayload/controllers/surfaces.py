@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import math
 
-
 from .. import layout as L
 from ..numerics import kernel
 

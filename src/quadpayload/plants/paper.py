@@ -14,9 +14,6 @@ weight, and the neighbours' thrust pushes quad i up. There is no payload state.
 
 from __future__ import annotations
 
-import math
-
-
 from .. import layout as L
 from ..numerics import kernel
 
@@ -35,7 +32,7 @@ def paper_forces(u, sy, beta_cs, fext):
     n = u.shape[0]
     src_x = int(sy[L.SY_FX_SRC])
     src_y = int(sy[L.SY_FY_SRC])
-    sin_alpha = math.sin(sy[L.SY_ALPHA])
+    sin_alpha = sy[L.SY_SIN_ALPHA]
     weight = sy[L.SY_ML] * sy[L.SY_G]
     sum_x = 0.0
     sum_y = 0.0

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import math
 
-
 from .. import layout as L
 from ..numerics import kernel, sincos
 
@@ -40,16 +39,18 @@ def omega_r(u, qp):
 
 
 @kernel(inline="always")
-def attitude_trig(y, n, trig):
+def attitude_trig(y, n, angles, trig):
     """cos and sin of every quad's roll, pitch and yaw: ``trig[i] = (c_phi, s_phi, c_theta,
     s_theta, c_psi, s_psi)``. Computed once per right-hand-side evaluation and shared by the
-    plant and the controller, which see the same state."""
+    plant and the controller, which see the same state. The angles are gathered into the
+    contiguous scratch ``angles`` (3N) first so that the sincos loop vectorises."""
     for i in range(n):
-        b = L.NX * i
         for a in range(3):
-            s, c = sincos(y[b + L.PHI + a])
-            trig[i, 2 * a] = c
-            trig[i, 2 * a + 1] = s
+            angles[3 * i + a] = y[L.NX * i + L.PHI + a]
+    for k in range(3 * n):
+        s, c = sincos(angles[k])
+        trig[k // 3, 2 * (k % 3)] = c
+        trig[k // 3, 2 * (k % 3) + 1] = s
 
 
 @kernel(inline="always")
