@@ -42,15 +42,13 @@ def omega_r(u, qp):
 def attitude_trig(y, n, angles, trig):
     """cos and sin of every quad's roll, pitch and yaw: ``trig[i] = (c_phi, s_phi, c_theta,
     s_theta, c_psi, s_psi)``. Computed once per right-hand-side evaluation and shared by the
-    plant and the controller, which see the same state. The angles are gathered into the
-    contiguous scratch ``angles`` (3N) first so that the sincos loop vectorises."""
+    plant and the controller, which see the same state. (``angles`` is unused scratch.)"""
     for i in range(n):
+        b = L.NX * i
         for a in range(3):
-            angles[3 * i + a] = y[L.NX * i + L.PHI + a]
-    for k in range(3 * n):
-        s, c = sincos(angles[k])
-        trig[k // 3, 2 * (k % 3)] = c
-        trig[k // 3, 2 * (k % 3) + 1] = s
+            s, c = sincos(y[b + L.PHI + a])
+            trig[i, 2 * a] = c
+            trig[i, 2 * a + 1] = s
 
 
 @kernel(inline="always")
