@@ -108,9 +108,15 @@ def check_state(y, n, has_payload):
         for k in range(3):
             if abs(y[b + k]) > L.POSITION_LIMIT:
                 return L.ST_POSITION, i, k
+    # payload and network weights: a branch-free scan that vectorises; search for the culprit
+    # only when there is one
+    bad = False
     for k in range(L.NX * n, y.shape[0]):
-        if not math.isfinite(y[k]):
-            return L.ST_NONFINITE, -1, k - L.NX * n
+        bad |= not math.isfinite(y[k])
+    if bad:
+        for k in range(L.NX * n, y.shape[0]):
+            if not math.isfinite(y[k]):
+                return L.ST_NONFINITE, -1, k - L.NX * n
     if has_payload:
         off = L.NX * n
         for k in range(3):
@@ -243,11 +249,8 @@ def integrate_rk4(y, t0, dt, step_begin, step_end, sample_every, log_every, mode
                 h = RK4_NODES[st] * dt
                 for k in range(ny):
                     ytmp[k] = y[k] + h * stages[st - 1, k]
-            else:
-                for k in range(ny):
-                    ytmp[k] = y[k]
-            closed_loop_rhs(t + RK4_NODES[st] * dt, ytmp, model, work, u_held, rate_held,
-                            sampled, stages[st])
+            closed_loop_rhs(t + RK4_NODES[st] * dt, ytmp if st > 0 else y, model, work,
+                            u_held, rate_held, sampled, stages[st])
         for k in range(ny):
             ytmp[k] = y[k] + dt * (RK4_WEIGHTS[0] * stages[0, k] + RK4_WEIGHTS[1] * stages[1, k]
                                    + RK4_WEIGHTS[2] * stages[2, k] + RK4_WEIGHTS[3] * stages[3, k])
