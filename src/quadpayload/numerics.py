@@ -54,7 +54,8 @@ def tanh(x):
 def sincos(x):
     """(sin x, cos x) in plain arithmetic: Cody-Waite reduction by pi/2, then Taylor series on
     [-pi/4, pi/4] (degrees 15 and 16) and a branch-free quadrant select. Absolute error below
-    3e-15 for |x| < 1e3 (tested against numpy); 2.7x faster than two libm calls in our loops."""
+    3e-15 for |x| <= 1.6 (the attitude range) and 6e-14 for |x| <= 1000 rad (tested against
+    numpy); 2.7x faster than two libm calls in our loops."""
     k = math.floor(x * 0.6366197723675814 + 0.5)
     r = (x - k * 1.5707963267341256) - k * 6.077100506506192e-11
     r2 = r * r
