@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -216,6 +217,179 @@ def _command_names(parser: argparse.ArgumentParser) -> list[str]:
             return list(action.choices)
     return []
 
+
+
+# --- reproduce, plot, export (the study: quadpayload.reproduce, .plots, .export) ------------------
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not value > 0.0:
+        raise argparse.ArgumentTypeError(f"must be > 0, got {text}")
+    return value
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {text}")
+    return value
+
+
+def _formats(text: str) -> tuple[str, ...]:
+    fmts = tuple(f.strip().lower() for f in text.split(",") if f.strip())
+    bad = [f for f in fmts if f not in ("png", "pdf", "svg")]
+    if not fmts or bad:
+        raise argparse.ArgumentTypeError(f"formats are a comma-separated subset of png, pdf, "
+                                         f"svg; got {text!r}")
+    return fmts
+
+
+def _add_reproduce(commands) -> None:
+    p = commands.add_parser(
+        "reproduce", help="run the paper's study: all runs, figures, summary.csv, report",
+        description="Run the paper's section-4 study: the three paper-* scenarios, their cable-* "
+                    "counterparts, the chattering study (100 Hz zero-order hold, eta = eps = "
+                    "50) and, with --literal, one run per printed choice that SPEC corrects. "
+                    "Writes DIR/<run>/result.nc + metrics.json, DIR/figures/, DIR/summary.csv, "
+                    "DIR/report.md and a self-contained DIR/report.html, and prints the "
+                    "summary. Diverged runs are reported, not errors (exit code 0).")
+    p.add_argument("--out", required=True, metavar="DIR", type=Path, help="output folder")
+    p.add_argument("--no-cable", action="store_true", help="skip the cable-plant (P2) runs")
+    p.add_argument("--literal", action="store_true",
+                   help="add the paper-literal variants (R7, R14, R13, R2, R5)")
+    p.add_argument("--t-final", type=_positive_float, default=None, metavar="T",
+                   help="shorten every run to T seconds (default: the scenarios' 120 s)")
+    p.add_argument("--jobs", type=_positive_int, default=min(2, os.cpu_count() or 1),
+                   metavar="J", help="worker processes (default: 2, or 1 on a 1-core machine)")
+    p.add_argument("--only", action="append", default=[], metavar="RUN[,RUN]",
+                   help="only these run ids (may repeat), e.g. --only paper-nsmc")
+    p.add_argument("--all-figures", action="store_true",
+                   help="draw every figure of every run (default: the lean set of the report)")
+    p.add_argument("--formats", type=_formats, default=("png", "pdf"), metavar="LIST",
+                   help="figure formats, comma-separated (default: png,pdf; the report needs "
+                        "png)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_reproduce)
+
+
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from .reproduce import reproduce
+
+    only = [r.strip() for item in args.only for r in item.split(",") if r.strip()]
+    try:
+        args.out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise CliError(f"--out {args.out}: cannot create the folder: {exc.strerror or exc}") \
+            from None
+    command = " ".join(["quadpayload reproduce --out", str(args.out)]
+                       + (["--no-cable"] if args.no_cable else [])
+                       + (["--literal"] if args.literal else [])
+                       + ([f"--t-final {args.t_final:g}"] if args.t_final else [])
+                       + [f"--jobs {args.jobs}"] + [f"--only {r}" for r in only])
+    try:
+        study = reproduce(args.out, cable=not args.no_cable, literal=args.literal,
+                          t_final=args.t_final, jobs=args.jobs, only=only or None,
+                          formats=args.formats, all_figures=args.all_figures,
+                          progress=not args.quiet, command=command)
+    except ValueError as exc:
+        raise CliError(str(exc)) from None
+    except OSError as exc:
+        raise CliError(f"--out {args.out}: cannot write the study: {exc}") from None
+    from .report import summary_table_text
+
+    print(summary_table_text(study.records))
+    print()
+    print("claims of the paper (SPEC section 9):")
+    for c in study.claims:
+        print(f"  {c.verdict:<18} {c.claim}")
+    for problem in study.problems:
+        print(f"warning: {problem}", file=sys.stderr)
+    print()
+    for key in ("summary", "report_md", "report_html"):
+        print(f"written  {study.files[key]}")
+    print(f"figures  {args.out / 'figures'}")
+    print(f"wall time {study.wall_time_s:.1f} s")
+    return EXIT_OK
+
+
+def _add_plot(commands) -> None:
+    p = commands.add_parser("plot", help="redraw the figures of one result.nc",
+                            description="Draw every figure that applies to one run (position, "
+                                        "attitude errors, inputs, 3D trajectories, surfaces and "
+                                        "Lyapunov function, lumped dynamics, network weights, "
+                                        "cable tensions) as PNG and PDF into --out.")
+    p.add_argument("result", metavar="RESULT.nc", type=Path, help="a result.nc of 'run' or "
+                                                                  "'reproduce'")
+    p.add_argument("--out", required=True, metavar="DIR", type=Path, help="output folder")
+    p.add_argument("--formats", type=_formats, default=("png", "pdf"), metavar="LIST",
+                   help="comma-separated subset of png, pdf, svg (default: png,pdf)")
+    p.add_argument("--prefix", default=None, help="file name prefix (default: the run's name)")
+    p.set_defaults(func=_cmd_plot)
+
+
+def _open_result(path: Path):
+    from .results import load_result
+
+    if not path.is_file():
+        raise CliError(f"{path}: no such file")
+    try:
+        return load_result(path)
+    except Exception as exc:  # not a NetCDF file, or not one of ours
+        raise CliError(f"{path}: cannot read the result: {exc}") from None
+
+
+def _cmd_plot(args: argparse.Namespace) -> int:
+    ds = _open_result(args.result)
+    if "position_error" not in ds:
+        raise CliError(f"{args.result}: not a quadpayload result (no position_error)")
+    from .plots import write_run_figures
+
+    try:
+        written = write_run_figures(ds, args.out, prefix=args.prefix, formats=args.formats)
+    except OSError as exc:
+        raise CliError(f"--out {args.out}: cannot write the figures: {exc}") from None
+    for path in written:
+        print(f"written  {path}")
+    return EXIT_OK
+
+
+def _add_export(commands) -> None:
+    p = commands.add_parser("export", help="export one result.nc to MATLAB .mat or CSV",
+                            description="mat: every variable under its name plus time, the "
+                                        "coordinate labels, dims, units and attrs "
+                                        "(scipy.io.savemat). csv: one wide file per variable "
+                                        "in a folder (time_s, q<quad>_<component>, ...), with "
+                                        "variables.csv and scenario.yaml.")
+    p.add_argument("result", metavar="RESULT.nc", type=Path)
+    p.add_argument("--format", required=True, choices=("mat", "csv"))
+    p.add_argument("--out", default=None, metavar="PATH", type=Path,
+                   help="the .mat file, or the csv folder (default: beside RESULT.nc: "
+                        "result.mat or result_csv/)")
+    p.set_defaults(func=_cmd_export)
+
+
+def _cmd_export(args: argparse.Namespace) -> int:
+    from .export import default_output, to_csv, to_mat
+
+    ds = _open_result(args.result)
+    out = args.out or default_output(args.result, args.format)
+    try:
+        written = to_mat(ds, out) if args.format == "mat" else to_csv(ds, out)
+    except OSError as exc:
+        raise CliError(f"--out {out}: cannot write the export: {exc}") from None
+    print(f"written  {written}")
+    return EXIT_OK
+
+
+register_command(_add_reproduce)
+register_command(_add_plot)
+register_command(_add_export)
 
 
 # --- sweep (quadpayload.sweep: batched Monte Carlo and parameter sweeps) ----------------------

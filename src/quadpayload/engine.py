@@ -244,16 +244,19 @@ def integrate_rk4(y, t0, dt, step_begin, step_end, sample_every, log_every, mode
             _log_row(t, y, sampled, u_held, model, work, log_t, log_y, log_diag, log_idx[0])
             log_idx[0] += 1
         # one call site for the right-hand side, so that it is inlined once
+        # (row slices, not 2-D indexing: LLVM vectorises these loops only over slices)
         for st in range(4):
             if st > 0:
                 h = RK4_NODES[st] * dt
+                prev = stages[st - 1]
                 for k in range(ny):
-                    ytmp[k] = y[k] + h * stages[st - 1, k]
+                    ytmp[k] = y[k] + h * prev[k]
             closed_loop_rhs(t + RK4_NODES[st] * dt, ytmp if st > 0 else y, model, work,
                             u_held, rate_held, sampled, stages[st])
+        s0, s1, s2, s3 = stages[0], stages[1], stages[2], stages[3]
         for k in range(ny):
-            ytmp[k] = y[k] + dt * (RK4_WEIGHTS[0] * stages[0, k] + RK4_WEIGHTS[1] * stages[1, k]
-                                   + RK4_WEIGHTS[2] * stages[2, k] + RK4_WEIGHTS[3] * stages[3, k])
+            ytmp[k] = y[k] + dt * (RK4_WEIGHTS[0] * s0[k] + RK4_WEIGHTS[1] * s1[k]
+                                   + RK4_WEIGHTS[2] * s2[k] + RK4_WEIGHTS[3] * s3[k])
         status, quad, state = check_state(ytmp, n, has_payload)
         if status != L.ST_COMPLETED:
             return status, quad, state, step + 1

@@ -102,15 +102,15 @@ TIME_LABEL = "time [s]"
 def decimate(t: np.ndarray, y: np.ndarray, max_points: int = MAX_POINTS):
     """``(t, y)`` reduced to at most ``max_points`` points by a min/max envelope per bucket.
 
-    ``y`` is (T,) or (T, k) (columns reduced independently, so then ``t`` comes back (M, k)).
-    Short series are returned unchanged.
+    ``y`` is (T,) or (T, k); columns are reduced independently, so for a 2-D ``y`` the time
+    comes back as (M, k), one column per series. Short series are not reduced.
     """
     t = np.asarray(t, dtype=float)
     y = np.asarray(y, dtype=float)
     T = t.size
     if T <= max_points or max_points < 4:
-        return t, y
-    buckets = max_points // 2
+        return (t, y) if y.ndim == 1 else (np.broadcast_to(t[:, None], y.shape), y)
+    buckets = (max_points - 2) // 2
     k = int(np.ceil(T / buckets))
     n_full = T // k
     squeeze = y.ndim == 1
@@ -122,8 +122,9 @@ def decimate(t: np.ndarray, y: np.ndarray, max_points: int = MAX_POINTS):
     lo = np.minimum(i_min, i_max)
     hi = np.maximum(i_min, i_max)
     idx = np.stack([lo, hi], axis=1).reshape(2 * n_full, -1)   # (M, k), time-ordered
-    if n_full * k < T:
-        idx = np.vstack([idx, np.full((1, idx.shape[1]), T - 1)])
+    first = np.zeros((1, idx.shape[1]), dtype=idx.dtype)
+    last = np.full((1, idx.shape[1]), T - 1, dtype=idx.dtype)
+    idx = np.vstack([first, idx, last])                          # keep both end points
     cols = np.arange(y2.shape[1])[None, :]
     ty, yy = t[idx], y2[idx, cols]
     if squeeze:
@@ -205,6 +206,24 @@ def new_figure(figsize: tuple[float, float]) -> Figure:
     return fig
 
 
+def _panel_refs(ds: xr.Dataset, figure: str, count: int) -> list[str]:
+    """Per-panel paper figure numbers ('Fig. 21', or 'cf. Fig. 21'), empty strings if none."""
+    ref = _paper_ref(ds, figure)
+    nums = PAPER_FIGURES.get(ds.attrs.get("controller", ""), {}).get(figure)
+    if nums is None or "-" not in nums:
+        return [""] * count
+    lo, hi = (int(v) for v in nums.split("-"))
+    if hi - lo + 1 != count:
+        return [""] * count
+    word = "cf. Fig." if "cf." in ref else "Fig."
+    return [f"{word} {k}" for k in range(lo, hi + 1)]
+
+
+def _panel_label(ax, text: str) -> None:
+    if text:
+        ax.set_title(text, loc="right", fontsize=7, color="#666666", pad=2)
+
+
 def _new_figure(rows: int, cols: int = 1, *, width: float = 7.0, row_height: float = 1.9,
                 sharex: bool = True) -> tuple[Figure, np.ndarray]:
     fig = new_figure((width, 0.9 + row_height * rows))
@@ -273,9 +292,11 @@ def position_errors(ds: xr.Dataset) -> Figure:
     fig, axes = _new_figure(3)
     t, names = _time(ds), _quad_names(ds)
     err = ds["position_error"].values
+    refs = _panel_refs(ds, "position_error", 3)
     for k in range(3):
         ax = axes[k, 0]
         _plot_per_quad(ax, t, err[:, :, k], names)
+        _panel_label(ax, refs[k])
         ax.set_ylabel(AXIS_LABELS[k])
         ax.axhline(0.0, color="k", lw=0.5, alpha=0.5)
         _mark_divergence(ax, ds)
@@ -290,9 +311,11 @@ def inputs(ds: xr.Dataset) -> Figure:
     fig, axes = _new_figure(4, row_height=1.7)
     t, names = _time(ds), _quad_names(ds)
     u = ds["u"].values
+    refs = _panel_refs(ds, "inputs", 4)
     for k in range(4):
         ax = axes[k, 0]
         _plot_per_quad(ax, t, u[:, :, k], names)
+        _panel_label(ax, refs[k])
         ax.set_ylabel(INPUT_LABELS[k])
         _mark_divergence(ax, ds)
     _titles(fig, f"{run_label(ds)}: control inputs{_paper_ref(ds, 'inputs')}", describe(ds),
@@ -306,9 +329,11 @@ def attitude_errors(ds: xr.Dataset) -> Figure:
     fig, axes = _new_figure(3)
     t, names = _time(ds), _quad_names(ds)
     err = ds["attitude_error"].values
+    refs = _panel_refs(ds, "attitude_error", 3)
     for k in range(3):
         ax = axes[k, 0]
         _plot_per_quad(ax, t, err[:, :, k], names)
+        _panel_label(ax, refs[k])
         ax.set_ylabel(ANGLE_LABELS[k])
         ax.axhline(0.0, color="k", lw=0.5, alpha=0.5)
         _mark_divergence(ax, ds)
@@ -360,7 +385,7 @@ def trajectories_3d(ds: xr.Dataset, *, n_cables: int = 7) -> Figure:
     pts = pts[np.isfinite(pts).all(1)]
     if pts.size:
         span = np.maximum(pts.max(0) - pts.min(0), 1.0)
-        ax.set_box_aspect((span[0], span[1], max(span[2], 0.3 * max(span[0], span[1]))))
+        ax.set_box_aspect((span[0], span[1], max(span[2], 0.4 * max(span[0], span[1]))))
     ax.legend(loc="upper left", fontsize=7)
     note = "" if has_payload else " (P1 has no payload state: the desired payload is shown)"
     fig.text(0.5, 0.975, f"{run_label(ds)}: 3D trajectories{_paper_ref(ds, 'trajectory')}",
@@ -448,7 +473,8 @@ def sliding_surfaces(ds: xr.Dataset) -> Figure:
     ax = axes[4, 0]
     _plot_per_quad(ax, t, np.maximum(ds["lyapunov"].values, 1e-12), names)
     ax.set_yscale("log")
-    ax.set_ylabel(r"$V = \sum_k s_k^2 / 2$" + "\n(eq. 16) [mixed]")
+    ax.set_ylabel("V, eq. 16 [mixed]")
+    ax.set_title(r"$V = \sum_k s_k^2 / 2$", loc="right", fontsize=7, color="#666666", pad=2)
     _mark_divergence(ax, ds)
     _titles(fig, f"{run_label(ds)}: sliding surfaces (eq. 13) and Lyapunov function (eq. 16)",
             describe(ds), _diverged(ds))
@@ -554,52 +580,64 @@ def _run_color(ds: xr.Dataset, k: int, used: set) -> str:
     return c
 
 
+QUAD_STYLES = ("-", "--", ":", "-.", (0, (5, 1, 1, 1)), (0, (1, 2)))
+
+
 @styled
 def comparison_figure(datasets: dict[str, xr.Dataset], name: str, *, title: str = "") -> Figure:
-    """Several runs overlaid, one column per quad and one row per component of ``name`` (a key
-    of :data:`COMPARISONS`); colour = run (controller)."""
+    """Several runs overlaid on one axis per component of ``name`` (a key of
+    :data:`COMPARISONS`): colour = run (controller), line style = quad."""
     var, labels, what = COMPARISONS[name]
-    first = next(iter(datasets.values()))
-    n = first.sizes["quad"]
     rows = len(labels)
-    fig, axes = _new_figure(rows, n, width=3.1 * n + 0.8, row_height=1.75 if rows > 1 else 2.6)
+    fig, axes = _new_figure(rows, 1, width=7.4, row_height=1.75 if rows > 1 else 2.7)
     used: set = set()
+    n_max = 0
+    run_handles = []
     for k_run, (label, ds) in enumerate(datasets.items()):
         color = _run_color(ds, k_run, used)
+        run_handles.append(Line2D([], [], color=color, lw=1.4, label=label))
         t = _time(ds)
         arr = ds[var].values
         if arr.ndim == 2:
             arr = arr[:, :, None]
         if name == "lyapunov":
             arr = np.maximum(arr, 1e-12)
+        n = arr.shape[1]
+        n_max = max(n_max, n)
         for r in range(rows):
-            tt, vv = decimate(t, arr[:, :, r], MAX_POINTS // 2 if n > 2 else MAX_POINTS)
+            ax = axes[r, 0]
+            tt, vv = decimate(t, arr[:, :, r])
             for i in range(n):
-                ax = axes[r, i]
-                ti = tt[:, i] if tt.ndim == 2 else tt
-                ax.plot(ti, vv[:, i], color=color, lw=0.9, alpha=0.9,
-                        label=label if (r == 0 and i == 0) else None)
-                if ds.attrs.get("status", "completed") != "completed":
-                    ts = float(ds.attrs.get("status_time_s", np.nan))
-                    if np.isfinite(ts):
-                        ax.axvline(ts, color=color, lw=0.7, ls="--")
-    for i in range(n):
-        axes[0, i].set_title(f"quad {i + 1}" + (" (leader)" if i == 0 else ""))
-        for r in range(rows):
-            if name == "lyapunov":
-                axes[r, i].set_yscale("log")
+                ax.plot(tt[:, i], vv[:, i], color=color, lw=0.9, alpha=0.85,
+                        ls=QUAD_STYLES[i % len(QUAD_STYLES)])
+            if _diverged(ds):
+                ts = float(ds.attrs.get("status_time_s", np.nan))
+                if np.isfinite(ts):
+                    ax.axvline(ts, color=color, lw=0.7, ls="--")
     for r in range(rows):
-        axes[r, 0].set_ylabel(labels[r])
+        ax = axes[r, 0]
+        ax.set_ylabel(labels[r])
+        if name == "lyapunov":
+            ax.set_yscale("log")
+        elif name != "tension":
+            ax.axhline(0.0, color="k", lw=0.4, alpha=0.5)
     for ax in axes[-1]:
         ax.set_xlabel(TIME_LABEL)
-    handles, labs = axes[0, 0].get_legend_handles_labels()
-    fig.legend(handles, labs, loc="lower center", ncol=min(len(handles), 3), fontsize=7.5,
-               frameon=False, bbox_to_anchor=(0.5, 0.0))
-    fig.subplots_adjust(bottom=0.78 / fig.get_figheight(), top=1.0 - 0.75 / fig.get_figheight())
-    sub = "; ".join(f"{lab}: {ds.attrs.get('status_message', ds.attrs.get('status', ''))}"
-                    for lab, ds in datasets.items())
+    quad_handles = [Line2D([], [], color="#333333", lw=0.9, ls=QUAD_STYLES[i % len(QUAD_STYLES)],
+                           label=f"quad {i + 1}" + (" (leader)" if i == 0 else ""))
+                    for i in range(n_max)]
+    h = fig.get_figheight()
+    fig.legend(run_handles, [x.get_label() for x in run_handles], loc="lower center",
+               ncol=min(len(run_handles), 3), fontsize=7.5, frameon=False,
+               bbox_to_anchor=(0.5, 0.0))
+    axes[0, 0].legend(quad_handles, [x.get_label() for x in quad_handles], loc="best",
+                      ncol=min(n_max, 3), fontsize=7)
+    fig.subplots_adjust(bottom=0.85 / h, top=1.0 - 0.62 / h, left=0.11)
+    bad = [f"{lab}: {ds.attrs.get('status_message', '')}" for lab, ds in datasets.items()
+           if _diverged(ds)]
+    sub = "colour = run, line style = quad" + ("; " + "; ".join(bad) if bad else "")
     _titles(fig, f"{title + ': ' if title else ''}{what}, {len(datasets)} runs overlaid", sub,
-            any(_diverged(ds) for ds in datasets.values()))
+            bool(bad))
     return fig
 
 

@@ -57,14 +57,18 @@ def network_inputs(y, i, n, ref, e_pos, e_vel, e_sum, cp, out):
 
 @kernel()
 def hidden_layer(H_i, varpi, out):
-    """sigma(H^T varpi) with tanh activation; H_i is (n, h), out (h,)."""
+    """sigma(H^T varpi) with tanh activation; H_i is (n, h), out (h,).
+
+    Loops run over contiguous slices: with offset indexing LLVM could not vectorise them (4x).
+    """
     h = out.shape[0]
     for j in range(h):
         out[j] = 0.0
     for m in range(varpi.shape[0]):
         v = varpi[m]
+        row = H_i[m]
         for j in range(h):
-            out[j] += H_i[m, j] * v
+            out[j] += row[j] * v
     for j in range(h):
         out[j] = tanh(out[j])
 
@@ -77,10 +81,10 @@ def network_outputs(theta, off, sigma, out):
     """
     h = sigma.shape[0]
     for k in range(L.N_OUT):
+        w = theta[off + k * h: off + (k + 1) * h]
         acc = 0.0
-        base = off + k * h
         for j in range(h):
-            acc += theta[base + j] * sigma[j]
+            acc += w[j] * sigma[j]
         out[k] = acc
 
 
@@ -93,11 +97,11 @@ def adaptation_rate(theta, off, sigma, s, cp, out, out_off):
     """
     h = sigma.shape[0]
     gamma = cp[L.CP_GAMMA]
-    kn = cp[L.CP_KN]
+    leak = gamma * cp[L.CP_KN]
     sign = cp[L.CP_ADAPT_SIGN]
     for k in range(L.N_OUT):
-        drive = sign * cp[OUTPUT_COEFF[k]] * s[OUTPUT_SURFACE[k]]
-        base = off + k * h
-        obase = out_off + k * h
+        drive = gamma * sign * cp[OUTPUT_COEFF[k]] * s[OUTPUT_SURFACE[k]]
+        w = theta[off + k * h: off + (k + 1) * h]
+        rate = out[out_off + k * h: out_off + (k + 1) * h]
         for j in range(h):
-            out[obase + j] = gamma * (drive * sigma[j] - kn * theta[base + j])
+            rate[j] = drive * sigma[j] - leak * w[j]
