@@ -56,19 +56,19 @@ class RunStatus:
     def completed(self) -> bool:
         return self.code == L.ST_COMPLETED
 
-    def message(self, n: int, y: np.ndarray | None = None) -> str:
+    def message(self, has_payload: bool) -> str:
+        """One line: what diverged, where (quad, state), when."""
         if self.completed:
             return "completed"
         what = L.STATUS_NAMES[self.code]
         if self.quad >= 0:
-            name = L.STATE_NAMES[self.state]
-            where = f"quad {self.quad + 1}, state {name}"
-        elif self.state >= 0 and self.code == L.ST_POSITION:
+            where = f"quad {self.quad + 1}, state {L.STATE_NAMES[self.state]}"
+        elif self.code == L.ST_POSITION:
             where = f"payload, state {'xyz'[self.state]}"
-        elif self.state >= L.NPAY or self.code == L.ST_NONFINITE:
-            where = "controller or payload state"
+        elif has_payload and 0 <= self.state < L.NPAY:
+            where = f"payload, state {('x', 'y', 'z', 'xdot', 'ydot', 'zdot')[self.state]}"
         else:
-            where = "payload"
+            where = "network weights"
         return f"{what}: {where}, at t = {self.time:.4f} s"
 
 
@@ -90,7 +90,7 @@ class Result:
 
     @property
     def message(self) -> str:
-        return self.status.message(self.scenario.formation.n)
+        return self.status.message(self.scenario.plant.model == "cable")
 
     def to_dataset(self) -> xr.Dataset:
         return to_dataset(self)
