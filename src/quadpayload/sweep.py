@@ -183,7 +183,7 @@ class SweepSpec(_Strict):
             if not value:
                 raise ValueError("list at least one controller (or leave the key out)")
             if len(set(value)) != len(value):
-                raise ValueError(f"controllers must be distinct, got {value}")
+                raise ValueError("controllers must be distinct")
         return value
 
     @field_validator("vary")
@@ -340,9 +340,13 @@ class SweepPlan:
         seed = int(ss.generate_state(1, np.uint32)[0])
         return {key: values[key] for key in self.spec.vary}, seed
 
-    def scenario_data(self, k: int) -> tuple[dict, dict[str, Any], int, str]:
+    def scenario_data(self, k: int, values: dict[str, Any] | None = None
+                      ) -> tuple[dict, dict[str, Any], int, str]:
+        """Run k's scenario mapping (unvalidated), its varied values, seed and controller;
+        ``values`` replaces the run's draws (keys left out keep the base value)."""
         sample, _, controller = self.locate(k)
-        values, seed = self.draws(sample)
+        drawn, seed = self.draws(sample)
+        values = drawn if values is None else values
         data = json.loads(json.dumps(self.base))  # a deep copy of plain data
         data["controller"]["kind"] = controller
         for key, value in values.items():
@@ -409,17 +413,33 @@ def plan_sweep(data: dict, origin: str = "sweep", base_dir: Path | None = None) 
     controllers = list(spec.controllers or [resolved["controller"]["kind"]])
     plan = SweepPlan(spec=spec, base=resolved, grid_keys=grid_keys, grid_values=grid_values,
                      random_keys=random_keys, controllers=controllers, origin=origin)
-    # every grid point with every controller, at its first draw: a wrong type or an impossible
-    # value fails here, before anything runs; a random draw outside a field's range in a later
-    # sample becomes a row with status 'invalid'
+    # every grid point with every controller, and every choice and a typical value of each
+    # distribution (low, mean): a wrong type or an impossible value fails here, before anything
+    # runs; a random draw outside a field's range becomes a row with status 'invalid'
+    typical = {key: _typical(spec.vary[key]) for key in random_keys}
     for g in range(plan.n_grid):
+        values, _ = plan.draws(g * spec.runs)
         for c in range(len(controllers)):
             k = g * spec.runs * len(controllers) + c
-            try:
-                plan.scenario(k)
-            except ScenarioError as exc:
-                raise SweepError(str(exc).replace("invalid scenario", "invalid run")) from None
+            tries = [{key: v for key, v in values.items() if key in grid_keys}]
+            tries += [{**tries[0], key: v} for key, vals in typical.items() for v in vals]
+            for values_try in tries:
+                data, *_ = plan.scenario_data(k, values_try)
+                try:
+                    validate(data, f"{origin}: run {k}")
+                except ScenarioError as exc:
+                    what = ", ".join(f"{key} = {v!r}" for key, v in values_try.items())
+                    msg = str(exc).replace("invalid scenario", f"invalid run ({what})")
+                    raise SweepError(msg) from None
     return plan
+
+
+def _typical(spec) -> list[Any]:
+    if isinstance(spec, Choice):
+        return list(spec.choice)
+    if isinstance(spec, Normal):
+        return [spec.normal.mean]
+    return [spec.uniform.low if isinstance(spec, Uniform) else spec.loguniform.low]
 
 
 def load_sweep(path: str | Path) -> SweepPlan:

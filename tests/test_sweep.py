@@ -1,0 +1,240 @@
+"""Sweeps: local vs Dask, resume, replay of one run, bad files, partial divergence, CLI."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+
+from quadpayload.cli import main
+from quadpayload.metrics import headline
+from quadpayload.sweep import (
+    METRIC_COLUMNS,
+    SweepError,
+    chunk_path,
+    load_sweep,
+    plan_sweep,
+    run_sweep,
+)
+
+SWEEP = {
+    "name": "tiny",
+    "base": "paper-smc-unknown",
+    "controllers": ["smc_known", "nsmc"],
+    "runs": 3,
+    "seed": 5,
+    "set": {"sim.t_final": 1.0, "controller.hidden_units": 4},
+    "vary": {"controller.lambda": [0.6, 0.9],
+             "payload.mass": {"uniform": {"low": 0.2, "high": 1.4}},
+             "controller.nominal.mass": {"normal": {"mean": 1.1, "std": 0.1}}},
+}
+CHUNK = 4   # 12 runs: 3 chunks
+
+
+def _write(tmp: Path, data: dict, name: str = "sweep.yaml") -> Path:
+    path = tmp / name
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
+@pytest.fixture(scope="module")
+def local(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("local")
+    plan = load_sweep(_write(tmp, SWEEP))
+    outcome = run_sweep(plan, tmp / "out", workers=2, chunk_size=CHUNK, progress=False)
+    return plan, outcome, tmp
+
+
+def test_table_layout(local):
+    plan, outcome, tmp = local
+    t = pd.read_parquet(tmp / "out" / "runs.parquet")
+    pd.testing.assert_frame_equal(t, outcome.table)
+    assert plan.n_runs == 12 and len(t) == 12
+    assert list(t["run_id"]) == list(range(12))
+    assert list(t.columns[:7]) == ["run_id", "sample", "controller", "plant",
+                                   "controller.lambda", "payload.mass", "controller.nominal.mass"]
+    assert set(METRIC_COLUMNS) <= set(t.columns)
+    assert (t["status"] == "completed").all()
+    # every sample is run once per controller, with the same draws and seed
+    for _, g in t.groupby("sample"):
+        assert list(g["controller"]) == ["smc_known", "nsmc"]
+        assert g["payload.mass"].nunique() == 1 and g["seed"].nunique() == 1
+    assert t["seed"].nunique() == 6
+    assert sorted(t["controller.lambda"].unique()) == [0.6, 0.9]
+    assert t["payload.mass"].between(0.2, 1.4).all()
+    assert (tmp / "out" / "summary.csv").is_file()
+    figs = sorted(p.name for p in (tmp / "out" / "figures").glob("*.png"))
+    assert figs == ["overview.png", "param-controller_lambda.png",
+                    "param-controller_nominal_mass.png", "param-payload_mass.png"]
+    s = pd.read_csv(tmp / "out" / "summary.csv")
+    assert set(s["group"]) == {"smc_known", "nsmc"}
+    assert {"median", "p95", "failure_rate"} <= set(s.columns)
+
+
+def test_local_and_dask_give_identical_tables(local, tmp_path):
+    from dask.distributed import LocalCluster
+
+    plan, outcome, _ = local
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                      dashboard_address=None) as cluster:
+        remote = run_sweep(plan, tmp_path / "dask", scheduler=cluster.scheduler_address,
+                           workers=1, chunk_size=CHUNK, progress=False, plots=False)
+    assert remote.complete and remote.chunks_run == 3
+    pd.testing.assert_frame_equal(remote.table, outcome.table)
+    pd.testing.assert_frame_equal(pd.read_parquet(tmp_path / "dask" / "runs.parquet"),
+                                  outcome.table)
+
+
+def test_interrupted_sweep_resumes_to_the_same_table(local, tmp_path):
+    plan, outcome, _ = local
+    out = tmp_path / "resume"
+    first = run_sweep(plan, out, workers=1, chunk_size=CHUNK, max_chunks=1, progress=False)
+    assert not first.complete and first.chunks_run == 1 and len(first.table) == CHUNK
+    assert chunk_path(out, 0).is_file() and not chunk_path(out, 1).is_file()
+    assert not (out / "runs.parquet").exists()
+    stamp = chunk_path(out, 0).stat().st_mtime_ns
+    second = run_sweep(plan, out, workers=2, chunk_size=CHUNK, progress=False, plots=False)
+    assert second.complete and second.chunks_skipped == 1 and second.chunks_run == 2
+    assert chunk_path(out, 0).stat().st_mtime_ns == stamp   # not rerun
+    pd.testing.assert_frame_equal(second.table, outcome.table)
+    pd.testing.assert_frame_equal(pd.read_parquet(out / "runs.parquet"), outcome.table)
+    # a third call has nothing left to do and gives the same table
+    third = run_sweep(plan, out, chunk_size=CHUNK, progress=False, plots=False)
+    assert third.chunks_run == 0
+    pd.testing.assert_frame_equal(third.table, outcome.table)
+
+
+def test_resume_refuses_another_sweep_or_chunk_size(local, tmp_path):
+    plan, _, _ = local
+    out = tmp_path / "x"
+    run_sweep(plan, out, chunk_size=CHUNK, max_chunks=1, progress=False)
+    with pytest.raises(SweepError, match="--chunk-size 4"):
+        run_sweep(plan, out, chunk_size=5, progress=False)
+    other = plan_sweep({**SWEEP, "seed": 6})
+    with pytest.raises(SweepError, match="different sweep"):
+        run_sweep(other, out, chunk_size=CHUNK, progress=False)
+
+
+def test_replaying_run_k_alone_reproduces_its_row(local, tmp_path, capsys):
+    plan, outcome, tmp = local
+    k = 7
+    assert main(["sweep", str(tmp / "sweep.yaml"), "--show-run", str(k)]) == 0
+    text = capsys.readouterr().out
+    scenario_file = tmp_path / "run7.yaml"
+    scenario_file.write_text(text)
+    assert main(["run", str(scenario_file), "--out", str(tmp_path / "run7"), "--quiet"]) == 0
+    metrics = json.loads((tmp_path / "run7" / "metrics.json").read_text())
+    row = outcome.table.iloc[k]
+    h = headline(metrics)
+    for name in METRIC_COLUMNS[2:]:
+        want = h[name]
+        if want is None:
+            assert np.isnan(row[name])
+        else:
+            assert row[name] == want, name
+    data = yaml.safe_load(text)
+    assert data["sim"]["seed"] == row["seed"]
+    assert data["payload"]["mass"] == row["payload.mass"]
+    assert data["controller"]["kind"] == row["controller"]
+
+
+def test_seeds_come_from_seed_sequence_spawn(local):
+    plan, outcome, _ = local
+    children = np.random.SeedSequence(SWEEP["seed"]).spawn(plan.n_samples)
+    for s, child in enumerate(children):
+        seed = int(child.generate_state(1, np.uint32)[0])
+        assert outcome.table.loc[outcome.table["sample"] == s, "seed"].iloc[0] == seed
+    # a run rebuilt from a fresh plan draws the same values
+    again = plan_sweep(SWEEP)
+    assert again.draws(4) == plan.draws(4)
+    assert again.draws(4) != plan.draws(5)
+
+
+def test_partly_diverging_sweep_records_statuses(tmp_path):
+    # seed 0 draws payload masses 0.733, 0.542 (lyapunov: completed), 0.583 (paper: diverges
+    # at about 1.2 s) and -0.011 (invalid)
+    data = {"name": "diverge", "base": "paper-nsmc", "seed": 0, "runs": 2,
+            "set": {"sim.t_final": 1.5},
+            "vary": {"controller.adaptation_sign": ["lyapunov", "paper"],
+                     "payload.mass": {"normal": {"mean": 0.3, "std": 0.3}}}}
+    plan = plan_sweep(data)
+    assert plan.controllers == ["nsmc"] and plan.n_runs == 4
+    outcome = run_sweep(plan, tmp_path / "d", chunk_size=3, progress=False)
+    t = outcome.table
+    assert outcome.complete and len(t) == 4
+    assert list(t["status"]) == ["completed", "completed", "diverged", "invalid"]
+    diverged = t[t["status"] == "diverged"]
+    assert (diverged["controller.adaptation_sign"] == "paper").all()
+    assert diverged["message"].str.startswith("diverged").all()
+    assert (diverged["t_end_s"] < 1.5).all()
+    invalid = t[t["status"] == "invalid"]
+    assert (invalid["payload.mass"] <= 0).all()
+    assert invalid["message"].str.contains("payload.mass").all()
+    s = outcome.summary
+    rate = s.loc[s["metric"] == "rms_e_m", "failure_rate"].iloc[0]
+    assert rate == (t["status"] != "completed").mean()
+    assert (tmp_path / "d" / "figures" / "param-controller_adaptation_sign.png").is_file()
+
+
+BAD = [
+    ({"vary": {"payload.mass": {"uniform": {"low": 1.5, "high": 0.1}}}},
+     "vary.payload.mass.uniform: high (0.1) must be greater than low (1.5)"),
+    ({"vary": {"controller.kappa": {"loguniform": {"low": 0.0, "high": 1.0}}}},
+     "low must be > 0 for a log-uniform distribution"),
+    ({"vary": {"payload.mass": {"normal": {"mean": 0.5, "std": -1}}}}, "std must be > 0"),
+    ({"vary": {"payload.mass": {"gauss": {"mu": 1}}}}, "vary.payload.mass: must be a list"),
+    ({"vary": {"payload.mass": []}}, "payload.mass: an empty list of values"),
+    ({"vary": {"payload.mas": [0.1, 0.2]}}, "vary.payload.mas: not a scenario field: 'mas'"),
+    ({"vary": {"payload.mass": {"start": 0.1, "stop": 1.0}}}, "vary.payload.mass.num: missing"),
+    ({"vary": {"payload.mass": [0.5, -1.0]}}, "payload.mass: Input should be greater than 0"),
+    ({"runz": 3}, "runz: unknown key"),
+    ({"runs": 0}, "runs: Input should be greater than or equal to 1"),
+    ({"controllers": ["smc", "nsmc"]}, "controllers.0: Input should be 'smc_known'"),
+    ({"controllers": ["nsmc", "nsmc"]}, "controllers must be distinct"),
+    ({"vary": {"controller.kind": ["nsmc"]}, "controllers": ["nsmc"]},
+     "controller.kind is set by 'controllers'"),
+    ({"set": {"payload.mass": 1.0}, "vary": {"payload.mass": [0.5]}},
+     "payload.mass: both in 'set' and in 'vary'"),
+    ({"set": {"payload.color": "red"}}, "payload.color: unknown key"),
+    ({"base": "no-such-scenario"}, "no such file, and not a shipped id"),
+]
+
+
+@pytest.mark.parametrize(("change", "message"), BAD)
+def test_bad_sweep_files_are_refused(tmp_path, change, message):
+    data = {k: v for k, v in SWEEP.items() if k != "vary"}
+    data.update(change)
+    path = _write(tmp_path, data)
+    with pytest.raises(SweepError) as err:
+        load_sweep(path)
+    assert message in str(err.value)
+    assert str(path) in str(err.value)
+
+
+def test_cli_sweep_refuses_bad_file_with_exit_2(tmp_path, capsys):
+    path = _write(tmp_path, {"base": "paper-nsmc", "vary": {"payload.mass":
+                                                           {"uniform": {"low": 2, "high": 1}}}})
+    assert main(["sweep", str(path), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("quadpayload: error:") and "high (1.0) must be greater" in err
+    assert main(["sweep", str(tmp_path / "missing.yaml"), "--out", str(tmp_path / "o")]) == 2
+    assert main(["sweep", str(_write(tmp_path, SWEEP, "ok.yaml"))]) == 2
+    assert "--out DIR is required" in capsys.readouterr().err
+
+
+def test_cli_sweep_prints_the_comparison(tmp_path, capsys):
+    data = {**SWEEP, "runs": 1, "vary": {"payload.mass": [0.3, 1.2]}}
+    path = _write(tmp_path, data)
+    out = tmp_path / "cli"
+    assert main(["sweep", str(path), "--out", str(out), "--workers", "1", "--chunk-size", "3",
+                 "--quiet", "--no-plots"]) == 0
+    text = capsys.readouterr().out
+    assert "4 runs (0 failed)" in text
+    assert "median / p95" in text and "rms_e_m" in text and "smc_known" in text
+    assert (out / "runs.parquet").is_file() and (out / "summary.csv").is_file()
+    assert not (out / "figures").exists()
+    assert len(list((out / "chunks").glob("chunk-*.parquet"))) == 2
