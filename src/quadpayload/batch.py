@@ -84,8 +84,8 @@ def set_threads(threads: int | None) -> int:
     return threads
 
 
-def _run_group(items: list[tuple[int, Scenario, Assembly]], n_log: int):
-    """Stack one group of same-shaped runs, run the kernel, return per-run log slices."""
+def stack_group(items: list[tuple[int, Scenario, Assembly]], n_log: int) -> tuple:
+    """The arguments of :func:`batch_rk4` for one group of same-shaped runs."""
     R = len(items)
     a0 = items[0][2]
     models = L.Model(*(np.ascontiguousarray(np.stack([getattr(a.model, f) for _, _, a in items]),
@@ -108,8 +108,15 @@ def _run_group(items: list[tuple[int, Scenario, Assembly]], n_log: int):
     log_idx = np.zeros((R, 1), dtype=np.int64)
     out_status = np.zeros((R, 3), dtype=np.int64)
     out_time = np.zeros(R)
-    batch_rk4(models, works, y, dt, n_steps, sample_every, log_every, u_held, rate_held, stages,
-              ytmp, log_t, log_y, log_diag, log_idx, out_status, out_time)
+    return (models, works, y, dt, n_steps, sample_every, log_every, u_held, rate_held, stages,
+            ytmp, log_t, log_y, log_diag, log_idx, out_status, out_time)
+
+
+def _run_group(items: list[tuple[int, Scenario, Assembly]], n_log: int):
+    """Stack one group of same-shaped runs, run the kernel, return per-run log slices."""
+    args = stack_group(items, n_log)
+    batch_rk4(*args)
+    y, log_t, log_y, log_diag, log_idx, out_status, out_time = (args[2], *args[11:])
     out = []
     for r, (_, _, a) in enumerate(items):
         k = int(log_idx[r, 0])

@@ -56,8 +56,8 @@ def parameter_figure(table: pd.DataFrame, parameter: str, metrics=None):
     table = table.assign(_bin=bins.to_numpy())
     groups = _groups(table)
     n_panels = len(metrics) + 1
-    fig, axes = plt.subplots(n_panels, 1, figsize=(max(6.0, 1.4 * len(labels) * len(groups) / 2
-                                                       + 3), 2.4 * n_panels), sharex=True,
+    wide = min(16.0, max(6.0, 2.0 + 0.35 * len(labels) * len(groups)))
+    fig, axes = plt.subplots(n_panels, 1, figsize=(wide, 2.2 * n_panels), sharex=True,
                              squeeze=False)
     axes = axes[:, 0]
     width = 0.8 / max(1, len(groups))
@@ -87,6 +87,9 @@ def parameter_figure(table: pd.DataFrame, parameter: str, metrics=None):
                 if (g["_bin"] == lab).any() else 0.0 for lab in labels]
         ax.bar(x - 0.4 + width * (gi + 0.5), rate, width * 0.9, color=colors[gi % len(colors)],
                alpha=0.8, label=name)
+    if (table["status"] == "completed").all():
+        ax.text(0.5, 0.5, "no run diverged", transform=ax.transAxes, ha="center", va="center",
+                color="0.4")
     ax.set_ylabel("failure rate")
     ax.set_ylim(0.0, 1.05)
     ax.set_title("share of runs diverged or invalid", fontsize=9)
