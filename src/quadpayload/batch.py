@@ -15,6 +15,7 @@ Only the fixed-step RK4 integrator runs in a batch (``sim.integrator = rk45`` is
 
 from __future__ import annotations
 
+import threading
 import time as _time
 from collections.abc import Sequence
 
@@ -29,6 +30,10 @@ from .engine import _log_row, integrate_rk4, make_work
 from .results import Result, RunStatus
 
 MODEL_FIELDS = L.Model._fields
+# numba's default (workqueue) threading layer must not be entered by two threads at once, as
+# happens on a Dask worker with several threads: batches of one process take turns, each on all
+# of its numba threads
+_KERNEL_LOCK = threading.Lock()
 WORK_FIELDS = L.Work._fields
 
 
@@ -115,7 +120,8 @@ def stack_group(items: list[tuple[int, Scenario, Assembly]], n_log: int) -> tupl
 def _run_group(items: list[tuple[int, Scenario, Assembly]], n_log: int):
     """Stack one group of same-shaped runs, run the kernel, return per-run log slices."""
     args = stack_group(items, n_log)
-    batch_rk4(*args)
+    with _KERNEL_LOCK:
+        batch_rk4(*args)
     y, log_t, log_y, log_diag, log_idx, out_status, out_time = (args[2], *args[11:])
     out = []
     for r, (_, _, a) in enumerate(items):

@@ -752,28 +752,26 @@ def summarize(table: pd.DataFrame) -> pd.DataFrame:
 
 
 def summary_text(summary: pd.DataFrame) -> str:
-    """The printed comparison: one row per metric, 'median / p95' per controller."""
+    """The printed comparison: one row per metric, 'median / p95' per controller (and plant)."""
     if summary.empty:
         return "(no runs)"
     groups = list(dict.fromkeys(summary["group"]))
-    width = max(17, *(len(g) for g in groups))
-    head = f"{'metric':<28}" + "".join(f"{g:>{width + 2}}" for g in groups)
-    lines = [head, f"{'':<28}" + "".join(f"{'median / p95':>{width + 2}}" for _ in groups)]
     first = summary.drop_duplicates("group").set_index("group")
-    counts = [f"{int(first.loc[g, 'runs'])} ({int(first.loc[g, 'failed'])})" for g in groups]
-    lines.append(f"{'runs (failed)':<28}" + "".join(f"{c:>{width + 2}}" for c in counts))
+    table = [["runs (failed)"] + [f"{int(first.loc[g, 'runs'])} ({int(first.loc[g, 'failed'])})"
+                                  for g in groups]]
     for metric in dict.fromkeys(summary["metric"]):
         sub = summary[summary["metric"] == metric].set_index("group")
-        cells = []
+        cells = [metric]
         for g in groups:
             med, p95 = sub.loc[g, "median"], sub.loc[g, "p95"]
-            cells.append("-" if math.isnan(med) else f"{_num(med)} / {_num(p95)}")
-        lines.append(f"{metric:<28}" + "".join(f"{c:>{width + 2}}" for c in cells))
-    return "\n".join(lines)
-
-
-def _num(v: float) -> str:
-    return f"{v:.3g}" if abs(v) < 1e4 else f"{v:.2e}"
+            cells.append("-" if math.isnan(med) else f"{med:.3g} / {p95:.3g}")
+        table.append(cells)
+    head = [["metric"] + groups, [""] + ["median / p95"] * len(groups)]
+    rows = head + table
+    widths = [max(len(r[i]) for r in rows) for i in range(len(groups) + 1)]
+    return "\n".join(f"{r[0]:<{widths[0]}}" + "".join(f"  {c:>{w}}" for c, w in
+                                                       zip(r[1:], widths[1:], strict=True))
+                     for r in rows)
 
 
 def scenario_seed_sequence(seed: int, sample: int) -> np.random.SeedSequence:
