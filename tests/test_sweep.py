@@ -97,6 +97,8 @@ def test_interrupted_sweep_resumes_to_the_same_table(local, tmp_path):
     assert chunk_path(out, 0).is_file() and not chunk_path(out, 1).is_file()
     assert not (out / "runs.parquet").exists()
     stamp = chunk_path(out, 0).stat().st_mtime_ns
+    # what a write killed midway leaves: a temporary file beside the chunk, never the chunk
+    (out / "chunks" / ".chunk-00001.parquet.abc123.tmp").write_bytes(b"PAR1 half a file")
     second = run_sweep(plan, out, workers=2, chunk_size=CHUNK, progress=False, plots=False)
     assert second.complete and second.chunks_skipped == 1 and second.chunks_run == 2
     assert chunk_path(out, 0).stat().st_mtime_ns == stamp   # not rerun

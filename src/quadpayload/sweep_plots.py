@@ -1,5 +1,5 @@
 """Figures of a sweep table: per varied parameter, box plots of the headline metrics per
-controller over the parameter's values (or quantile bins), and the failure rate; plus one
+controller over the parameter's values (or bins), and the failure rate; plus one
 overview of every controller over all runs. matplotlib's Agg backend; functions return figures."""
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ def _groups(table: pd.DataFrame) -> list[tuple[str, pd.DataFrame]]:
 
 
 def parameter_bins(values: pd.Series) -> tuple[pd.Series, list[str]]:
-    """Category labels of a varied parameter: its values if few, else quantile bins."""
+    """Category labels of a varied parameter: its values if few, else equal-width bins."""
     numeric = pd.to_numeric(values, errors="coerce")
     uniq = values.unique()
     if numeric.isna().any() or len(uniq) <= MAX_CATEGORIES:
@@ -43,7 +43,7 @@ def parameter_bins(values: pd.Series) -> tuple[pd.Series, list[str]]:
         labels = [f"{v:.3g}" if isinstance(v, float) else str(v) for v in order]
         mapping = dict(zip(order, labels, strict=True))
         return values.map(mapping), labels
-    cats = pd.qcut(numeric, q=N_BINS, duplicates="drop")
+    cats = pd.cut(numeric, bins=N_BINS)  # equal widths: a box per bin and group
     labels = [f"{iv.left:.3g}–{iv.right:.3g}" for iv in cats.cat.categories]
     return cats.cat.rename_categories(labels).astype(str), labels
 
