@@ -39,6 +39,7 @@ import yaml
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
+from matplotlib.ticker import FuncFormatter, NullFormatter
 
 from .config import Scenario
 
@@ -86,14 +87,13 @@ PAPER_FIGURES = {
     "nsmc": {"position_error": "21-23", "inputs": "27-30", "attitude_error": "24-26",
              "trajectory": "31", "weights": "32"},
 }
-INPUT_LABELS = (r"$u_1$ thrust [N]", r"$u_2 = F_4 - F_2$ [N]", r"$u_3 = F_3 - F_1$ [N]",
-                r"$u_4$ yaw torque [N m]")
-SURFACE_LABELS = (r"$s_1$ (z) [m/s]", r"$s_2$ (y, $\phi$) [rad/s]", r"$s_3$ (x, $\theta$) [rad/s]",
-                  r"$s_4$ ($\psi$) [rad/s]")
-LUMPED_LABELS = (r"$a_{11} f_1$ [m/s$^2$]", r"$a_{21} f_2 + a_{23} f_3$ [rad/s$^2$]",
-                 r"$a_{31} f_4 + a_{33} f_5$ [rad/s$^2$]", r"$a_{41} f_6$ [rad/s$^2$]")
-AXIS_LABELS = (r"$e_x$ [m]", r"$e_y$ [m]", r"$e_z$ [m]")
-ANGLE_LABELS = (r"$e_\phi$ roll [rad]", r"$e_\theta$ pitch [rad]", r"$e_\psi$ yaw [rad]")
+# plain Unicode labels: mathtext would be re-parsed on every save (a third of a PDF's cost)
+INPUT_LABELS = ("u1 thrust [N]", "u2 = F4 − F2 [N]", "u3 = F3 − F1 [N]", "u4 yaw torque [N·m]")
+SURFACE_LABELS = ("s1 (z) [m/s]", "s2 (y, φ) [rad/s]", "s3 (x, θ) [rad/s]", "s4 (ψ) [rad/s]")
+LUMPED_LABELS = ("a11·f1 [m/s²]", "a21·f2 + a23·f3 [rad/s²]", "a31·f4 + a33·f5 [rad/s²]",
+                 "a41·f6 [rad/s²]")
+AXIS_LABELS = ("x error [m]", "y error [m]", "z error [m]")
+ANGLE_LABELS = ("roll error φ [rad]", "pitch error θ [rad]", "yaw error ψ [rad]")
 TIME_LABEL = "time [s]"
 
 
@@ -224,11 +224,18 @@ def _panel_label(ax, text: str) -> None:
         ax.set_title(text, loc="right", fontsize=7, color="#666666", pad=2)
 
 
+def _log_axis(ax) -> None:
+    """Log y scale with plain tick labels ('1e-03'; the default ones are mathtext)."""
+    ax.set_yscale("log")
+    ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:.0e}"))
+    ax.yaxis.set_minor_formatter(NullFormatter())
+
+
 def _new_figure(rows: int, cols: int = 1, *, width: float = 7.0, row_height: float = 1.9,
                 sharex: bool = True) -> tuple[Figure, np.ndarray]:
     fig = new_figure((width, 0.9 + row_height * rows))
     axes = fig.subplots(rows, cols, sharex=sharex, squeeze=False)
-    top = 1.0 - 0.62 / fig.get_figheight()
+    top = 1.0 - 0.86 / fig.get_figheight()      # title, subtitle, legend row
     bottom = 0.48 / fig.get_figheight()
     fig.subplots_adjust(left=0.1 if cols == 1 else 0.08, right=0.98, top=top, bottom=bottom,
                         hspace=0.28, wspace=0.28)
@@ -266,13 +273,20 @@ def _plot_per_quad(ax, t, values, names, *, styles=None, max_points=MAX_POINTS):
         ax.plot(ti, vv[:, i], **kw)
 
 
+def _fig_legend(fig: Figure, handles, labels, ncol: int | None = None) -> None:
+    """One legend row under the subtitle, outside the axes (it never hides data)."""
+    if handles:
+        h = fig.get_figheight()
+        fig.legend(handles, labels, loc="upper center", bbox_to_anchor=(0.5, 1.0 - 0.5 / h),
+                   ncol=ncol or min(len(handles), 6), fontsize=7.5, frameon=False,
+                   handlelength=2.2, columnspacing=1.4)
+
+
 def _finish(fig: Figure, axes: np.ndarray, *, legend_ax=None, ncol: int | None = None) -> Figure:
     for ax in axes[-1]:
         ax.set_xlabel(TIME_LABEL)
     ax = legend_ax if legend_ax is not None else axes[0, 0]
-    handles, labels = ax.get_legend_handles_labels()
-    if handles:
-        ax.legend(loc="best", ncol=ncol or min(len(handles), 4), fontsize=7.5)
+    _fig_legend(fig, *ax.get_legend_handles_labels(), ncol=ncol)
     return fig
 
 
@@ -408,12 +422,12 @@ def weight_norms(ds: xr.Dataset) -> Figure:
         tt, vv = decimate(t, th[:, i, :])
         for k in range(th.shape[2]):
             ax.plot(tt[:, k], vv[:, k], color=OUTPUT_COLORS[k % 6],
-                    label=rf"$\|\hat\Theta_{k + 1}\|$ ($\hat f_{k + 1}$)")
-        ax.set_ylabel(f"{names[i]}\n" + r"$\|\hat\Theta_k\|$ [units of $f_k$]")
+                    label=f"‖Θ{k + 1}‖ (f{k + 1} estimate)")
+        ax.set_ylabel(f"{names[i]}\n‖Θk‖ [units of fk]")
         _mark_divergence(ax, ds)
     _titles(fig, f"{run_label(ds)}: network weight norms{_paper_ref(ds, 'weights')}",
-            describe(ds) + r"; $\hat\Theta(0) = 0$", _diverged(ds))
-    return _finish(fig, axes, ncol=3)
+            describe(ds) + "; Θ(0) = 0", _diverged(ds))
+    return _finish(fig, axes, ncol=6)
 
 
 @styled
@@ -449,7 +463,7 @@ def lumped_dynamics(ds: xr.Dataset) -> Figure:
     handles = [a for a, _ in keep] + [Line2D([], [], color="k", lw=1.0),
                                       Line2D([], [], color="k", lw=1.0, ls="--")]
     labels = [b for _, b in keep] + ["true", what]
-    axes[0, 0].legend(handles, labels, ncol=3, fontsize=7)
+    _fig_legend(fig, handles, labels)
     for ax in axes[-1]:
         ax.set_xlabel(TIME_LABEL)
     _titles(fig, f"{run_label(ds)}: lumped dynamics per surface, {what} vs true (R12)",
@@ -472,9 +486,9 @@ def sliding_surfaces(ds: xr.Dataset) -> Figure:
         _mark_divergence(ax, ds)
     ax = axes[4, 0]
     _plot_per_quad(ax, t, np.maximum(ds["lyapunov"].values, 1e-12), names)
-    ax.set_yscale("log")
+    _log_axis(ax)
     ax.set_ylabel("V, eq. 16 [mixed]")
-    ax.set_title(r"$V = \sum_k s_k^2 / 2$", loc="right", fontsize=7, color="#666666", pad=2)
+    ax.set_title("V = Σ s_k² / 2", loc="right", fontsize=7, color="#666666", pad=2)
     _mark_divergence(ax, ds)
     _titles(fig, f"{run_label(ds)}: sliding surfaces (eq. 13) and Lyapunov function (eq. 16)",
             describe(ds), _diverged(ds))
@@ -489,8 +503,8 @@ def lyapunov(ds: xr.Dataset) -> Figure:
     v = np.maximum(ds["lyapunov"].values, 1e-12)
     ax = axes[0, 0]
     _plot_per_quad(ax, t, v, names)
-    ax.set_yscale("log")
-    ax.set_ylabel(r"$V = \sum_k s_k^2 / 2$ [mixed units]")
+    _log_axis(ax)
+    ax.set_ylabel("V = Σ s_k² / 2 [mixed units]")
     _mark_divergence(ax, ds)
     _titles(fig, f"{run_label(ds)}: Lyapunov function of eq. 16", describe(ds), _diverged(ds))
     return _finish(fig, axes)
@@ -507,7 +521,7 @@ def cable_tensions(ds: xr.Dataset) -> Figure:
     if s is not None:
         design = s.payload.mass * s.quadrotor.gravity / (s.formation.n * np.cos(s.formation.alpha))
         ax.axhline(design, color="k", lw=0.8, ls="--",
-                   label=rf"design $m_L g / (N \cos\alpha^d)$ = {design:.2f} N")
+                   label=f"design m_L g / (N cos α) = {design:.2f} N")
     ax.set_ylabel("cable tension T [N]")
     _mark_divergence(ax, ds)
     slack = ds["slack"].values if "slack" in ds else None
@@ -559,7 +573,7 @@ COMPARISONS = {
     "position_error": ("position_error", AXIS_LABELS, "position errors, desired - actual"),
     "inputs": ("u", INPUT_LABELS, "control inputs"),
     "attitude_error": ("attitude_error", ANGLE_LABELS, "attitude errors"),
-    "lyapunov": ("lyapunov", (r"$V$ [mixed units]",), "Lyapunov function of eq. 16"),
+    "lyapunov": ("lyapunov", ("V = Σ s_k² / 2 [mixed]",), "Lyapunov function of eq. 16"),
     "tension": ("tension", ("cable tension T [N]",), "cable tensions"),
 }
 
@@ -618,7 +632,7 @@ def comparison_figure(datasets: dict[str, xr.Dataset], name: str, *, title: str 
         ax = axes[r, 0]
         ax.set_ylabel(labels[r])
         if name == "lyapunov":
-            ax.set_yscale("log")
+            _log_axis(ax)
         elif name != "tension":
             ax.axhline(0.0, color="k", lw=0.4, alpha=0.5)
     for ax in axes[-1]:
@@ -630,9 +644,8 @@ def comparison_figure(datasets: dict[str, xr.Dataset], name: str, *, title: str 
     fig.legend(run_handles, [x.get_label() for x in run_handles], loc="lower center",
                ncol=min(len(run_handles), 3), fontsize=7.5, frameon=False,
                bbox_to_anchor=(0.5, 0.0))
-    axes[0, 0].legend(quad_handles, [x.get_label() for x in quad_handles], loc="best",
-                      ncol=min(n_max, 3), fontsize=7)
-    fig.subplots_adjust(bottom=0.85 / h, top=1.0 - 0.62 / h, left=0.11)
+    _fig_legend(fig, quad_handles, [x.get_label() for x in quad_handles])
+    fig.subplots_adjust(bottom=0.85 / h, left=0.11)
     bad = [f"{lab}: {ds.attrs.get('status_message', '')}" for lab, ds in datasets.items()
            if _diverged(ds)]
     sub = "colour = run, line style = quad" + ("; " + "; ".join(bad) if bad else "")
