@@ -9,9 +9,11 @@ For ``paper-smc-unknown`` and ``paper-nsmc`` (3 quads, dt = 1 ms, continuous con
 0.1 s) shortened to ``--t-final`` seconds: batches of 1, 100 and 1000 copies whose payload masses
 differ (so the runs are not identical), on 1 and 2 numba threads. Timed: the compiled batch
 kernel alone (:func:`quadpayload.batch.batch_rk4`, arrays already stacked), best of a few
-repeats for small batches; compilation is excluded (one warm-up call per thread count). Also
-printed: the whole ``simulate_batch`` + metrics path per run. Writes JSON (default
-benchmarks/results/batch.json) with the load average, which matters on a shared machine.
+repeats for small batches, with the CPU seconds the process got per wall second
+(``cpu``: about the thread count on an idle machine); compilation is excluded (one warm-up
+call per thread count). Also printed: the whole ``simulate_batch`` + metrics path per run.
+Writes JSON (default benchmarks/results/batch.json) with the load average, which matters on a
+shared machine.
 """
 
 from __future__ import annotations
@@ -39,18 +41,22 @@ def scenarios(sid: str, n_runs: int, t_final: float):
                                 "payload.mass": float(m)}) for m in masses]
 
 
-def time_kernel(scns, threads: int, repeats: int) -> float:
+def time_kernel(scns, threads: int, repeats: int) -> tuple[float, float]:
+    """Best wall time of the kernel, and the CPU seconds the process got per wall second in
+    that call (about ``threads`` on an idle machine; less when other jobs hold the cores)."""
     set_threads(threads)
     items = [(i, s, assemble(s)) for i, s in enumerate(scns)]
     n_log = n_log_rows(scns[0])
-    best = np.inf
+    best, cpu_share = np.inf, 0.0
     for _ in range(repeats):
         args = stack_group(items, n_log)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         batch_rk4(*args)
-        best = min(best, time.perf_counter() - t0)
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+        if wall < best:
+            best, cpu_share = wall, cpu / wall
         assert (args[15][:, 0] == 0).all(), "a benchmark run diverged"
-    return best
+    return best, cpu_share
 
 
 def main() -> None:
@@ -72,15 +78,17 @@ def main() -> None:
             quads = scns[0].formation.n
             for threads in thread_counts:
                 repeats = 10 if n_runs == 1 else (3 if n_runs <= 100 else 1)
-                wall = time_kernel(scns, threads, repeats)
+                wall, cpu_share = time_kernel(scns, threads, repeats)
                 rows.append({"scenario": sid, "runs": n_runs, "threads": threads,
                              "t_final_s": args.t_final, "wall_s": wall,
+                             "cpu_s_per_wall_s": cpu_share,
                              "runs_per_s": n_runs / wall,
                              "quad_s_per_s": n_runs * quads * args.t_final / wall,
                              "load_avg_1min_at_start": os.getloadavg()[0]})
                 print(f"{sid:<18} runs {n_runs:>5}  threads {threads}  wall {wall:8.3f} s  "
                       f"{n_runs / wall:9.1f} runs/s  "
-                      f"{n_runs * quads * args.t_final / wall:9.0f} quad-s/s", flush=True)
+                      f"{n_runs * quads * args.t_final / wall:9.0f} quad-s/s  "
+                      f"cpu {cpu_share:4.2f}  load {os.getloadavg()[0]:4.2f}", flush=True)
     # whole path (assemble, stack, kernel, metrics) for 100 runs on the largest thread count
     scns = scenarios(SCENARIOS[0], 100, args.t_final)
     t0 = time.perf_counter()
