@@ -708,12 +708,14 @@ def _run_dask(plan, chunks, todo, scheduler, workers, finished) -> None:
     except OSError as exc:
         raise SweepError(f"--scheduler {scheduler}: cannot connect: {exc}") from None
     try:
-        key = plan.fingerprint()
-        futures = {client.submit(run_chunk, plan, chunks[i], threads=workers, pure=False,
-                                 key=f"quadpayload-sweep-{key}-chunk-{i:05d}-{_time.time_ns()}"): i
-                   for i in todo}
+        tag = f"quadpayload-sweep-{plan.fingerprint()}-{_time.time_ns()}"
+        [remote_plan] = client.scatter([plan], broadcast=True)
+        futures = client.map(run_chunk, [remote_plan] * len(todo), [chunks[i] for i in todo],
+                             threads=workers, pure=False,
+                             key=[f"{tag}-chunk-{i:05d}" for i in todo])
+        index = {fut.key: i for fut, i in zip(futures, todo, strict=True)}
         for fut in as_completed(futures):
-            finished(futures[fut], fut.result())
+            finished(index[fut.key], fut.result())
     finally:
         if own:
             client.close()
