@@ -240,3 +240,20 @@ def test_cli_sweep_prints_the_comparison(tmp_path, capsys):
     assert (out / "runs.parquet").is_file() and (out / "summary.csv").is_file()
     assert not (out / "figures").exists()
     assert len(list((out / "chunks").glob("chunk-*.parquet"))) == 2
+
+
+def test_mixed_value_kinds_become_text_cells(tmp_path):
+    data = {"name": "mixed", "base": "paper-smc-unknown", "controllers": ["smc_unknown"],
+            "set": {"sim.t_final": 0.2},
+            "vary": {"controller.eta": [5.0, [4.0, 5.0, 5.0, 6.0]],
+                     "controller.switching": {"choice": ["sat", "tanh"]},
+                     "controller.kappa": [0.3, 1]}}
+    plan = plan_sweep(data)
+    assert plan.text_keys == ["controller.eta"]
+    outcome = run_sweep(plan, tmp_path / "m", progress=False, plots=False)
+    t = pd.read_parquet(tmp_path / "m" / "runs.parquet")
+    pd.testing.assert_frame_equal(t, outcome.table)
+    assert sorted(set(t["controller.eta"])) == ["5.0", "[4.0, 5.0, 5.0, 6.0]"]
+    assert set(t["controller.switching"]) <= {"sat", "tanh"}
+    assert t["controller.kappa"].dtype.kind == "f"
+    assert (t["status"] == "completed").all()

@@ -266,13 +266,28 @@ def _set(data: dict, key: str, value: Any) -> None:
     node[last] = value
 
 
-def _cell(value: Any):
-    """A varied value as a table cell: numbers and strings as they are, anything else as JSON."""
-    if isinstance(value, bool) or value is None:
-        return str(value).lower() if value is not None else "null"
-    if isinstance(value, (int, float, str)):
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _cell(value: Any, as_text: bool = False):
+    """A varied value as a table cell: a number or a string as it is; with ``as_text`` (a key
+    whose values mix kinds, so that a Parquet column has one type) or for anything else, text
+    (JSON for lists, mappings, booleans and null)."""
+    if not as_text and (_is_number(value) or isinstance(value, str)):
         return value
-    return json.dumps(value)
+    return value if isinstance(value, str) else json.dumps(value)
+
+
+def _text_keys(spec: SweepSpec) -> list[str]:
+    """Varied keys whose listed values are not all numbers or all strings."""
+    out = []
+    for key, v in spec.vary.items():
+        values = v if isinstance(v, list) else v.choice if isinstance(v, Choice) else None
+        if values is not None and not (all(_is_number(x) for x in values)
+                                       or all(isinstance(x, str) for x in values)):
+            out.append(key)
+    return out
 
 
 # --- the plan: run ids -> scenarios -------------------------------------------------------------
@@ -289,7 +304,7 @@ class SweepPlan:
     random_keys: list[str]
     controllers: list[str]
     origin: str = "sweep"
-    columns: list[str] = field(default_factory=list)
+    text_keys: list[str] = field(default_factory=list)  # table cells as text (see _cell)
 
     @property
     def n_grid(self) -> int:
@@ -412,7 +427,8 @@ def plan_sweep(data: dict, origin: str = "sweep", base_dir: Path | None = None) 
         raise SweepError(f"{origin}: vary.sim.integrator: sweeps run RK4 only")
     controllers = list(spec.controllers or [resolved["controller"]["kind"]])
     plan = SweepPlan(spec=spec, base=resolved, grid_keys=grid_keys, grid_values=grid_values,
-                     random_keys=random_keys, controllers=controllers, origin=origin)
+                     random_keys=random_keys, controllers=controllers, origin=origin,
+                     text_keys=_text_keys(spec))
     # every grid point with every controller, and every choice and a typical value of each
     # distribution (low, mean): a wrong type or an impossible value fails here, before anything
     # runs; a random draw outside a field's range becomes a row with status 'invalid'
@@ -464,7 +480,7 @@ def _row(plan: SweepPlan, k: int, values: dict, seed: int, controller: str, plan
     row: dict[str, Any] = {"run_id": k, "sample": k // len(plan.controllers),
                            "controller": controller, "plant": plant}
     for key, value in values.items():
-        row[key] = _cell(value)
+        row[key] = _cell(value, key in plan.text_keys)
     row["seed"] = seed
     return row
 
