@@ -115,13 +115,13 @@ def overview_figure(table: pd.DataFrame, metrics=None):
         if keep:
             ax.boxplot([data[i] for i in keep], positions=[i + 1 for i in keep], showfliers=True,
                        flierprops={"markersize": 2})
-        ax.set_xticks(range(1, len(names) + 1), names, rotation=30, fontsize=8)
+        ax.set_xticks(range(1, len(names) + 1), names, rotation=30, ha="right", fontsize=8)
         ax.set_title(title, fontsize=8)
         ax.grid(alpha=0.3)
     ax = axes[-1]
     rates = [float((g["status"] != "completed").mean()) for _, g in groups]
     ax.bar(range(1, len(names) + 1), rates, color="tab:red", alpha=0.7)
-    ax.set_xticks(range(1, len(names) + 1), names, rotation=30, fontsize=8)
+    ax.set_xticks(range(1, len(names) + 1), names, rotation=30, ha="right", fontsize=8)
     ax.set_ylim(0.0, 1.05)
     ax.set_title("failure rate", fontsize=8)
     ax.grid(alpha=0.3)
