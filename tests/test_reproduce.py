@@ -287,3 +287,26 @@ def test_rerun_replaces_files_atomically(study, tmp_path):
         assert inode != before[p][1], p      # a new file renamed over the old one
     assert not [p for p in out.rglob("*") if p.name.endswith(".tmp")]
     assert [r["run"] for r in _summary(out)] == ["paper-smc-known"]
+
+
+def test_a_failing_run_is_reported_with_status_error(tmp_path, monkeypatch):
+    """A run that raises (not a divergence) is summarised and reported, the study goes on."""
+    import quadpayload.simulation
+
+    def broken(scenario, **kwargs):
+        raise RuntimeError("kernel exploded")
+
+    monkeypatch.setattr(quadpayload.simulation, "simulate", broken)
+    out = tmp_path / "err"
+    with contextlib.redirect_stdout(io.StringIO()):
+        code = cli.main(["reproduce", "--out", str(out), "--t-final", "0.5", "--only",
+                         "paper-smc-known,paper-nsmc", "--jobs", "1", "--quiet"])
+    assert code == 0
+    rows = _summary(out)
+    assert [r["status"] for r in rows] == ["error", "error"]
+    assert "kernel exploded" in rows[0]["status_message"]
+    md = (out / "report.md").read_text()
+    _, summary = _table(md, "## Summary of the runs")
+    assert all(r[1].startswith("error: RuntimeError: kernel exploded") for r in summary)
+    _, claims = _table(md, "## Claims of the paper")
+    assert len(claims) == 5 and {r[3] for r in claims} == {"not evaluated"}

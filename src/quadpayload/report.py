@@ -365,7 +365,7 @@ def evaluate_claims(records: dict[str, RunRecord]) -> list[Claim]:
             pred = sc.quadrotor.iz / a41 * (eta4 * s40 + eps4)
             peak = _worst(rec.metrics, "peak_abs_u", "u4")
             vals.append(peak)
-            preds.append((pred, eta4, eps4, a41, s40))
+            preds.append((pred, eta4, eps4, a41, s40, sc.quadrotor.iz))
             okk.append(abs(peak - paper_value) <= 0.1 * paper_value
                        and abs(peak - pred) <= 0.01 * max(pred, 1e-9))
         ours = (f"peak u4 {vals[0]:.1f} and {vals[1]:.1f} N m with eta4 = eps4 = "
@@ -375,7 +375,7 @@ def evaluate_claims(records: dict[str, RunRecord]) -> list[Claim]:
             if r in records and records[r].metrics.get("quads"):
                 ours += f"; {r}: {_worst(records[r].metrics, 'peak_abs_u', 'u4'):.2f}"
         reason = ("exactly (I_z / a41)(eta4 s4(0) + eps4) = " + " and ".join(
-            f"{p[0]:.1f} N m (I_z / {p[3]:g} x ({p[1]:g} x {p[4]:.3g} + {p[2]:g}))"
+            f"{p[0]:.1f} N m ({p[5]:g} / {p[3]:g} x ({p[1]:g} x {p[4]:.3g} + {p[2]:g}))"
             for p in preds) + ", with s4(0) = a42 e_psi(0); the paper's values pin eta4 = eps4 = "
             "50 (R9)")
         if not all(okk):
@@ -716,8 +716,11 @@ def build_report(records: list[RunRecord], meta: dict[str, Any]) -> list[Block]:
     blocks.append(Block("h2", "Summary of the runs"))
     rows = []
     for row in summary_rows(records):
-        rows.append([row["run"], row["status"] if row["status"] == "completed"
-                     else f"{row['status']}: {row['status_message']}",
+        status = row["status"]
+        if status != "completed":
+            msg = str(row["status_message"] or "")
+            status = msg if msg.startswith(status) else f"{status}: {msg}"
+        rows.append([row["run"], status,
                      fmt(row["steady_ex_m"]), fmt(row["steady_ey_m"]), fmt(row["steady_ez_m"]),
                      fmt(row["rms_ex_m"]), fmt(row["rms_ey_m"]), fmt(row["rms_ez_m"]),
                      fmt(row["peak_u1"], 1), fmt(row["steady_u1"], 2), fmt(row["peak_u4"], 2),

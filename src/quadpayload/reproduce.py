@@ -291,7 +291,10 @@ class _Progress:
     def __init__(self, enabled: bool, total: int):
         self.bar = None
         if enabled:
+            import tqdm as _tqdm
             from tqdm.auto import tqdm
+
+            _tqdm.tqdm.monitor_interval = 0   # no monitor thread: the pool forks after this
 
             self.bar = tqdm(total=total, desc="reproduce", unit="task", leave=True,
                             file=sys.stderr, dynamic_ncols=True,
