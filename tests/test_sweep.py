@@ -257,3 +257,39 @@ def test_mixed_value_kinds_become_text_cells(tmp_path):
     assert set(t["controller.switching"]) <= {"sat", "tanh"}
     assert t["controller.kappa"].dtype.kind == "f"
     assert (t["status"] == "completed").all()
+
+
+def test_killed_command_continues_to_the_same_table(tmp_path):
+    """SIGKILL the 'quadpayload sweep' process once its first chunk is on disk, run the same
+    command again: the remaining chunks run, the first is kept, the table equals a fresh run's."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    data = {"name": "killed", "base": "paper-nsmc", "runs": 6, "seed": 3,
+            "set": {"sim.t_final": 2.0, "controller.hidden_units": 150},
+            "vary": {"payload.mass": {"uniform": {"low": 0.3, "high": 1.0}}}}
+    path = _write(tmp_path, data)
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "quadpayload", "sweep", str(path), "--out", str(out),
+           "--chunk-size", "1", "--workers", "1", "--quiet", "--no-plots"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 240
+        while not chunk_path(out, 0).is_file() and proc.poll() is None:
+            assert time.monotonic() < deadline, "no chunk written in time"
+            time.sleep(0.02)
+        os.kill(proc.pid, signal.SIGKILL)
+    finally:
+        proc.wait()
+    done = sorted(p.name for p in (out / "chunks").glob("chunk-*.parquet"))
+    assert 1 <= len(done) < 6 and not (out / "runs.parquet").exists()
+    stamp = chunk_path(out, 0).stat().st_mtime_ns
+    assert subprocess.run(cmd, capture_output=True).returncode == 0
+    assert chunk_path(out, 0).stat().st_mtime_ns == stamp
+    resumed = pd.read_parquet(out / "runs.parquet")
+    fresh = run_sweep(plan_sweep(data), tmp_path / "fresh", chunk_size=1, progress=False,
+                      plots=False)
+    pd.testing.assert_frame_equal(resumed, fresh.table)
