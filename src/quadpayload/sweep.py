@@ -339,7 +339,7 @@ class SweepPlan:
             idx = np.unravel_index(g, sizes)
             for key, vals, i in zip(self.grid_keys, self.grid_values, idx, strict=True):
                 values[key] = vals[int(i)]
-        ss = np.random.SeedSequence(self.spec.seed, spawn_key=(sample,))
+        ss = scenario_seed_sequence(self.spec.seed, sample)
         rng = np.random.default_rng(ss)
         for key in self.random_keys:
             spec = self.spec.vary[key]
