@@ -27,8 +27,6 @@ envelope per bucket, which keeps chattering visible as a band instead of aliasin
 from __future__ import annotations
 
 import functools
-import os
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -42,6 +40,7 @@ from matplotlib.lines import Line2D
 from matplotlib.ticker import FuncFormatter, NullFormatter
 
 from .config import Scenario
+from .results import atomic_write
 
 FORMATS = ("png", "pdf")
 MAX_POINTS = 1400          # per drawn line: a min/max pair per pixel column of a panel
@@ -656,34 +655,20 @@ def comparison_figure(datasets: dict[str, xr.Dataset], name: str, *, title: str 
 
 # --- saving ----------------------------------------------------------------------------------
 
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
 def save_figure(fig: Figure, stem: str | Path, formats: Sequence[str] = FORMATS, *,
                 dpi: int = PNG_DPI) -> list[Path]:
-    """Write ``fig`` as ``<stem>.<fmt>`` for every format, each through a temporary file in the
-    same folder and ``os.replace`` (a reader never sees half a figure)."""
+    """Write ``fig`` as ``<stem>.<fmt>`` for every format, each with ``results.atomic_write``
+    (a reader never sees half a figure)."""
     stem = Path(stem)
     stem.parent.mkdir(parents=True, exist_ok=True)
-    mode = 0o666 & ~_umask()
     written = []
     with matplotlib.rc_context(STYLE):
         for fmt in formats:
             path = stem.with_name(f"{stem.name}.{fmt}")
-            fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-            os.close(fd)
-            try:
-                extra = {"pil_kwargs": {"compress_level": 2}} if fmt == "png" else {}
-                fig.savefig(tmp, format=fmt, dpi=dpi, **extra)
-                os.chmod(tmp, mode)
-                os.replace(tmp, path)
-            except BaseException:
-                Path(tmp).unlink(missing_ok=True)
-                raise
-            written.append(path)
+            extra = {"pil_kwargs": {"compress_level": 2}} if fmt == "png" else {}
+            written.append(atomic_write(
+                path, lambda tmp, fmt=fmt, extra=extra: fig.savefig(tmp, format=fmt, dpi=dpi,
+                                                                    **extra)))
     return written
 
 

@@ -491,8 +491,4 @@ def write_outputs(out: Path, records: list[RunRecord], comparison: dict[str, lis
              "report_html": atomic_write_text(
                  out / "report.html",
                  render_html(blocks, out, "quadpayload: reproduction of the paper's study"))}
-    mask = os.umask(0)
-    os.umask(mask)
-    for f in files.values():  # mkstemp creates 0600; these are meant to be shared
-        os.chmod(f, 0o666 & ~mask)
     return files

@@ -34,6 +34,10 @@ def atomic_write(path: str | Path, writer) -> Path:
     os.close(fd)
     try:
         writer(Path(tmp))
+        # mkstemp creates the file 0600; give the result the permissions of a normal file
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
