@@ -269,7 +269,7 @@ def test_killed_command_continues_to_the_same_table(tmp_path):
     import time
 
     data = {"name": "killed", "base": "paper-nsmc", "runs": 6, "seed": 3,
-            "set": {"sim.t_final": 2.0, "controller.hidden_units": 150},
+            "set": {"sim.t_final": 4.0, "controller.hidden_units": 150},
             "vary": {"payload.mass": {"uniform": {"low": 0.3, "high": 1.0}}}}
     path = _write(tmp_path, data)
     out = tmp_path / "out"
@@ -281,7 +281,8 @@ def test_killed_command_continues_to_the_same_table(tmp_path):
         while not chunk_path(out, 0).is_file() and proc.poll() is None:
             assert time.monotonic() < deadline, "no chunk written in time"
             time.sleep(0.02)
-        os.kill(proc.pid, signal.SIGKILL)
+        if proc.poll() is None:
+            os.kill(proc.pid, signal.SIGKILL)
     finally:
         proc.wait()
     done = sorted(p.name for p in (out / "chunks").glob("chunk-*.parquet"))
