@@ -81,3 +81,18 @@ def test_gyroscopic_option_runs_and_changes_the_attitude():
                                                         "plant.omega_r": "rotors"}))
     assert gyro.completed
     assert not np.allclose(base.states, gyro.states)
+
+
+def test_kernels_run_as_plain_python_with_the_same_result(tmp_path):
+    # STYLE: with NUMBA_DISABLE_JIT=1 the same kernels run as Python (debugging, coverage)
+    import os
+    import subprocess
+    import sys
+
+    code = ("import numpy as np, quadpayload as qp; "
+            "r = qp.simulate(qp.load_scenario('cable-nsmc', {'sim.t_final': 0.03})); "
+            f"np.save({str(tmp_path / 'py.npy')!r}, r.states)")
+    env = dict(os.environ, NUMBA_DISABLE_JIT="1")
+    subprocess.run([sys.executable, "-c", code], check=True, env=env, timeout=300)
+    jit = simulate(load_scenario("cable-nsmc", {"sim.t_final": 0.03})).states
+    np.testing.assert_allclose(np.load(tmp_path / "py.npy"), jit, rtol=1e-9, atol=1e-12)
