@@ -35,8 +35,7 @@ def make_work(n: int, hidden_units: int, n_theta: int) -> L.Work:
         fmodel=np.zeros((n, 6)), gmodel=np.zeros((n, 4)), varpi=np.zeros(L.N_IN),
         sigma=np.zeros((n, max(hidden_units, 1))), col_a=np.zeros(n), col_b=np.zeros(n),
         col_c=np.zeros(n), u_scratch=np.zeros((n, 4)), rate_scratch=np.zeros(n_theta),
-        dense=np.zeros((2 * n, 2 * n)), dense_rhs=np.zeros(2 * n), trig=np.zeros((n, 6)),
-        angles=np.zeros(3 * n))
+        dense=np.zeros((2 * n, 2 * n)), dense_rhs=np.zeros(2 * n), trig=np.zeros((n, 6)))
 
 
 @kernel(inline="always")
@@ -70,7 +69,7 @@ def closed_loop_rhs(t, y, model, work, u_held, rate_held, sampled, dy):
         u = u_held
         for k in range(rate_held.shape[0]):
             dy[n_plant + k] = rate_held[k]
-        attitude_trig(y, n, work.angles, work.trig)
+        attitude_trig(y, n, work.trig)
     else:
         u = work.u
         control(t, y, model, work, u, dy[n_plant:])

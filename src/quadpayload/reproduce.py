@@ -203,8 +203,8 @@ def run_task(spec: RunSpec, scenario, out_dir: str, formats: Sequence[str]) -> d
     record: dict[str, Any] = {"run_id": spec.run_id, "figures": [], "problems": []}
     try:
         result = simulate(scenario)
-        result.save(out / spec.run_id)
         ds = result.to_dataset()
+        result.save(out / spec.run_id, ds)
         metrics = json.loads((out / spec.run_id / "metrics.json").read_text())
         record.update(status=ds.attrs["status"], message=ds.attrs["status_message"],
                       status_time_s=float(ds.attrs["status_time_s"]),

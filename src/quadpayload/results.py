@@ -102,9 +102,10 @@ class Result:
     def metrics(self) -> dict:
         return compute_metrics(self.to_dataset())
 
-    def save(self, out_dir: str | Path) -> tuple[Path, Path]:
-        """Write ``result.nc`` and ``metrics.json`` into ``out_dir`` (atomically)."""
-        ds = self.to_dataset()
+    def save(self, out_dir: str | Path, ds: xr.Dataset | None = None) -> tuple[Path, Path]:
+        """Write ``result.nc`` and ``metrics.json`` into ``out_dir`` (atomically); ``ds`` is
+        this result's :meth:`to_dataset`, when the caller already has it."""
+        ds = self.to_dataset() if ds is None else ds
         out_dir = Path(out_dir)
         nc = atomic_write(out_dir / "result.nc", lambda p: ds.to_netcdf(p, engine="netcdf4"))
         mj = atomic_write_text(out_dir / "metrics.json",

@@ -39,10 +39,10 @@ def omega_r(u, qp):
 
 
 @kernel(inline="always")
-def attitude_trig(y, n, angles, trig):
+def attitude_trig(y, n, trig):
     """cos and sin of every quad's roll, pitch and yaw: ``trig[i] = (c_phi, s_phi, c_theta,
     s_theta, c_psi, s_psi)``. Computed once per right-hand-side evaluation and shared by the
-    plant and the controller, which see the same state. (``angles`` is unused scratch.)"""
+    plant and the controller, which see the same state."""
     for i in range(n):
         b = L.NX * i
         for a in range(3):
