@@ -299,23 +299,28 @@ def _diverged(ds: xr.Dataset) -> bool:
 
 # --- figures of one run -----------------------------------------------------------------------
 
-@styled
-def position_errors(ds: xr.Dataset) -> Figure:
-    """x, y, z position errors e = p_d - p of every quad (paper Figs. 7-9, 14-16, 21-23)."""
+def _error_panels(ds: xr.Dataset, var: str, labels: Sequence[str], what: str) -> Figure:
+    """Three panels of a (time, quad, 3) error variable, one line per quad."""
     fig, axes = _new_figure(3)
     t, names = _time(ds), _quad_names(ds)
-    err = ds["position_error"].values
-    refs = _panel_refs(ds, "position_error", 3)
+    err = ds[var].values
+    refs = _panel_refs(ds, var, 3)
     for k in range(3):
         ax = axes[k, 0]
         _plot_per_quad(ax, t, err[:, :, k], names)
         _panel_label(ax, refs[k])
-        ax.set_ylabel(AXIS_LABELS[k])
+        ax.set_ylabel(labels[k])
         ax.axhline(0.0, color="k", lw=0.5, alpha=0.5)
         _mark_divergence(ax, ds)
-    _titles(fig, f"{run_label(ds)}: position errors, desired - actual"
-                 f"{_paper_ref(ds, 'position_error')}", describe(ds), _diverged(ds))
+    _titles(fig, f"{run_label(ds)}: {what}, desired - actual{_paper_ref(ds, var)}",
+            describe(ds), _diverged(ds))
     return _finish(fig, axes)
+
+
+@styled
+def position_errors(ds: xr.Dataset) -> Figure:
+    """x, y, z position errors e = p_d - p of every quad (paper Figs. 7-9, 14-16, 21-23)."""
+    return _error_panels(ds, "position_error", AXIS_LABELS, "position errors")
 
 
 @styled
@@ -339,20 +344,7 @@ def inputs(ds: xr.Dataset) -> Figure:
 @styled
 def attitude_errors(ds: xr.Dataset) -> Figure:
     """Roll, pitch, yaw errors of every quad (paper Figs. 24-26, shown there for the NSMC)."""
-    fig, axes = _new_figure(3)
-    t, names = _time(ds), _quad_names(ds)
-    err = ds["attitude_error"].values
-    refs = _panel_refs(ds, "attitude_error", 3)
-    for k in range(3):
-        ax = axes[k, 0]
-        _plot_per_quad(ax, t, err[:, :, k], names)
-        _panel_label(ax, refs[k])
-        ax.set_ylabel(ANGLE_LABELS[k])
-        ax.axhline(0.0, color="k", lw=0.5, alpha=0.5)
-        _mark_divergence(ax, ds)
-    _titles(fig, f"{run_label(ds)}: attitude errors, desired - actual"
-                 f"{_paper_ref(ds, 'attitude_error')}", describe(ds), _diverged(ds))
-    return _finish(fig, axes)
+    return _error_panels(ds, "attitude_error", ANGLE_LABELS, "attitude errors")
 
 
 @styled
