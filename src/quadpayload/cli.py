@@ -394,16 +394,6 @@ register_command(_add_export)
 
 # --- sweep (quadpayload.sweep: batched Monte Carlo and parameter sweeps) ----------------------
 
-def _sweep_count(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {text}")
-    return value
-
-
 def _add_sweep(commands) -> None:
     p = commands.add_parser(
         "sweep", help="run a parameter sweep / Monte Carlo study (locally or on Dask)",
@@ -419,9 +409,9 @@ def _add_sweep(commands) -> None:
                    help="output folder (required unless --show-run)")
     p.add_argument("--scheduler", metavar="ADDRESS", default=None,
                    help="Dask scheduler address, e.g. tcp://host:8786 (default: in-process)")
-    p.add_argument("--workers", type=_sweep_count, default=None, metavar="N",
+    p.add_argument("--workers", type=_positive_int, default=None, metavar="N",
                    help="threads per chunk (default: all cores of the machine running it)")
-    p.add_argument("--chunk-size", type=_sweep_count, default=None, metavar="C",
+    p.add_argument("--chunk-size", type=_positive_int, default=None, metavar="C",
                    help="runs per chunk file (default: 32); keep it when resuming")
     p.add_argument("--show-run", type=int, default=None, metavar="K",
                    help="print run K's fully resolved scenario (YAML for 'quadpayload run') "
