@@ -104,11 +104,10 @@ CP_SCALE_RATE = 37
 NCP = 38
 
 CTRL_NONE = 0
-CTRL_HOVER = 1
 CTRL_SMC_KNOWN = 2
 CTRL_SMC_UNKNOWN = 3
 CTRL_NSMC = 4
-CONTROLLER_KINDS = {"none": CTRL_NONE, "hover": CTRL_HOVER, "smc_known": CTRL_SMC_KNOWN,
+CONTROLLER_KINDS = {"none": CTRL_NONE, "smc_known": CTRL_SMC_KNOWN,
                     "smc_unknown": CTRL_SMC_UNKNOWN, "nsmc": CTRL_NSMC}
 SWITCHING = {"sign": 0, "sat": 1, "tanh": 2}
 
