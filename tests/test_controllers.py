@@ -8,7 +8,7 @@ import pytest
 from quadpayload import layout as L
 from quadpayload import load_scenario, simulate
 from quadpayload.assemble import assemble, surface_coefficients
-from quadpayload.controllers.network import OUTPUT_COEFF, OUTPUT_SURFACE, adaptation_rate
+from quadpayload.controllers.network import OUTPUT_COEFF, OUTPUT_SURFACE, outputs_and_rates
 from quadpayload.controllers.surfaces import coupled_surface_gains
 
 
@@ -102,7 +102,10 @@ def test_adaptation_rate_is_the_r14_formula():
     sigma = np.tanh(rng.normal(size=h))
     s = np.array([0.4, -1.3, 2.2, -0.7])
     out = np.zeros(L.N_OUT * h)
-    adaptation_rate(theta, 0, sigma, s, cp, out, 0)
+    f_hat = np.zeros(L.N_OUT)
+    outputs_and_rates(theta, 0, sigma, s, cp, f_hat, out, 0)
+    # eq. 24: f_hat_k = theta_k^T sigma
+    np.testing.assert_allclose(f_hat, theta.reshape(L.N_OUT, h) @ sigma, rtol=1e-13)
     coeff = [cp[c] for c in OUTPUT_COEFF]
     expected = np.concatenate([
         2.5 * (-coeff[k] * s[OUTPUT_SURFACE[k]] * sigma - 0.3 * theta[k * h:(k + 1) * h])
@@ -115,7 +118,7 @@ def test_adaptation_rate_is_the_r14_formula():
                                                        "controller.gamma": 2.5,
                                                        "controller.k_n": 0.3})).model.cp
     out_p = np.zeros_like(out)
-    adaptation_rate(theta, 0, sigma, s, cp_printed, out_p, 0)
+    outputs_and_rates(theta, 0, sigma, s, cp_printed, f_hat, out_p, 0)
     np.testing.assert_allclose(out_p + 0.3 * 2.5 * theta, -(out + 0.3 * 2.5 * theta),
                                rtol=1e-12)
 

@@ -33,7 +33,7 @@ def make_work(n: int, hidden_units: int, n_theta: int) -> L.Work:
         tension=np.zeros(n), pay_force=np.zeros(3), e_pos=np.zeros((n, 3)),
         e_vel=np.zeros((n, 3)), e_sum=np.zeros(3), s=np.zeros((n, 4)), brk=np.zeros((n, 4)),
         fmodel=np.zeros((n, 6)), gmodel=np.zeros((n, 4)), varpi=np.zeros(L.N_IN),
-        sigma=np.zeros((n, max(hidden_units, 1))), col_a=np.zeros(n), col_b=np.zeros(n),
+        sigma=np.zeros(n * max(hidden_units, 1)), col_a=np.zeros(n), col_b=np.zeros(n),
         col_c=np.zeros(n), u_scratch=np.zeros((n, 4)), rate_scratch=np.zeros(n_theta),
         dense=np.zeros((2 * n, 2 * n)), dense_rhs=np.zeros(2 * n), trig=np.zeros((n, 6)))
 
@@ -167,7 +167,7 @@ def diagnostics(t, y, u_applied, model, work, out):
     cp = model.cp
     plant_forces(y, u_applied, model, work)
     has_net = int(cp[L.CP_KIND]) == L.CTRL_NSMC
-    h = work.sigma.shape[1]
+    h = work.sigma.shape[0] // n
     off = L.NX * n + (L.NPAY if model.sy[L.SY_PLANT] == L.PLANT_CABLE else 0)
     for i in range(n):
         row = out[i]

@@ -22,7 +22,7 @@ from ..numerics import kernel, solve_in_place, switching
 from ..plants.cable import cable_forces
 from ..plants.paper import paper_forces
 from ..plants.quadrotor import affine_terms, attitude_trig, omega_r
-from .network import adaptation_rate, hidden_layer, network_inputs, network_outputs
+from .network import activate, hidden_preactivation, network_inputs, outputs_and_rates
 from .surfaces import position_axis, surfaces_and_brackets, tracking_errors
 
 
@@ -200,12 +200,18 @@ def control(t, y, model, work, u, theta_rate):
         cable_forces(y, sy, work.fext, work.tension, work.pay_force)
     literal26 = kind == L.CTRL_NSMC and cp[L.CP_R13] != 0.0
     if kind == L.CTRL_NSMC:
-        h = work.sigma.shape[1]
+        h = work.sigma.shape[0] // n
         off = L.NX * n + (L.NPAY if sy[L.SY_PLANT] == L.PLANT_CABLE else 0)
         for k in range(3):
             work.e_sum[k] = 0.0
             for i in range(n):
                 work.e_sum[k] += work.e_pos[i, k]
+        # hidden layers of all quads first, so that the activation is one long loop
+        for i in range(n):
+            network_inputs(y, i, n, work.ref[i], work.e_pos, work.e_vel, work.e_sum, cp,
+                           work.varpi)
+            hidden_preactivation(model.H[i], work.varpi, work.sigma[i * h: (i + 1) * h])
+        activate(work.sigma)
     for i in range(n):
         q = y[L.NX * i: L.NX * i + L.NX]
         params = qp if kind == L.CTRL_SMC_KNOWN else qn
@@ -217,12 +223,8 @@ def control(t, y, model, work, u, theta_rate):
             q, work.trig[i], 0.0, fx, fy, fz, 0.0, params)
         fm = work.fmodel[i]
         if kind == L.CTRL_NSMC:
-            network_inputs(y, i, n, work.ref[i], work.e_pos, work.e_vel, work.e_sum, cp,
-                           work.varpi)
-            hidden_layer(model.H[i], work.varpi, work.sigma[i])
-            network_outputs(y, off + i * L.N_OUT * h, work.sigma[i], fm)
-            adaptation_rate(y, off + i * L.N_OUT * h, work.sigma[i], work.s[i], cp,
-                            theta_rate, i * L.N_OUT * h)
+            outputs_and_rates(y, off + i * L.N_OUT * h, work.sigma[i * h: (i + 1) * h],
+                              work.s[i], cp, fm, theta_rate, i * L.N_OUT * h)
         else:
             f = surface_order(f_z, f_y, f_phi, f_x, f_theta, f_psi, pairing)
             for k in range(6):
