@@ -23,7 +23,7 @@ from . import layout as L
 from .controllers.laws import control, plant_forces, true_f
 from .controllers.surfaces import lumped
 from .numerics import kernel
-from .plants.quadrotor import attitude_trig, quad_derivative
+from .plants.quadrotor import attitude_trig, quad_derivative, trig_lanes
 
 
 def make_work(n: int, hidden_units: int, n_theta: int) -> L.Work:
@@ -35,7 +35,8 @@ def make_work(n: int, hidden_units: int, n_theta: int) -> L.Work:
         fmodel=np.zeros((n, 6)), gmodel=np.zeros((n, 4)), varpi=np.zeros(L.N_IN),
         sigma=np.zeros(n * max(hidden_units, 1)), col_a=np.zeros(n), col_b=np.zeros(n),
         col_c=np.zeros(n), u_scratch=np.zeros((n, 4)), rate_scratch=np.zeros(n_theta),
-        dense=np.zeros((2 * n, 2 * n)), dense_rhs=np.zeros(2 * n), trig=np.zeros((n, 6)))
+        dense=np.zeros((2 * n, 2 * n)), dense_rhs=np.zeros(2 * n), trig=np.zeros((n, 6)),
+        trig_scratch=np.zeros((3, trig_lanes(n))))
 
 
 @kernel(inline="always")
@@ -69,7 +70,7 @@ def closed_loop_rhs(t, y, model, work, u_held, rate_held, sampled, dy):
         u = u_held
         for k in range(rate_held.shape[0]):
             dy[n_plant + k] = rate_held[k]
-        attitude_trig(y, n, work.trig)
+        attitude_trig(y, n, work.trig, work.trig_scratch)
     else:
         u = work.u
         control(t, y, model, work, u, dy[n_plant:])

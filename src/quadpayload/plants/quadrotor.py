@@ -38,17 +38,36 @@ def omega_r(u, qp):
             - math.sqrt(max(f3, 0.0) / b) + math.sqrt(max(f4, 0.0) / b))
 
 
-@kernel(inline="always")
-def attitude_trig(y, n, trig):
+def trig_lanes(n: int) -> int:
+    """Length of the angle buffer of :func:`attitude_trig`: the 3N angles padded to a multiple
+    of 8, so that its loop runs in whole SIMD vectors with no scalar remainder."""
+    return 8 * ((3 * n + 7) // 8)
+
+
+@kernel()
+def attitude_trig(y, n, trig, scratch):
     """cos and sin of every quad's roll, pitch and yaw: ``trig[i] = (c_phi, s_phi, c_theta,
     s_theta, c_psi, s_psi)``. Computed once per right-hand-side evaluation and shared by the
-    plant and the controller, which see the same state."""
+    plant and the controller, which see the same state.
+
+    The angles are gathered into ``scratch[0]`` (length :func:`trig_lanes`, padding zero) so
+    that one flat loop evaluates all sincos in SIMD lanes (``scratch[1]``, ``scratch[2]``):
+    per quad and stage, 3 scalar sincos cost as much as the rest of the rigid-body model.
+    """
+    ang = scratch[0]
+    sn = scratch[1]
+    cs = scratch[2]
     for i in range(n):
-        b = L.NX * i
         for a in range(3):
-            s, c = sincos(y[b + L.PHI + a])
-            trig[i, 2 * a] = c
-            trig[i, 2 * a + 1] = s
+            ang[3 * i + a] = y[L.NX * i + L.PHI + a]
+    for k in range(ang.shape[0]):
+        s, c = sincos(ang[k])
+        sn[k] = s
+        cs[k] = c
+    for i in range(n):
+        for a in range(3):
+            trig[i, 2 * a] = cs[3 * i + a]
+            trig[i, 2 * a + 1] = sn[3 * i + a]
 
 
 @kernel(inline="always")
