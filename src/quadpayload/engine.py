@@ -92,10 +92,33 @@ def rhs_function(model: L.Model, work: L.Work, n_theta: int):
     return f
 
 
+@kernel(inline="always")
+def _any_limit_crossed(y, n, has_payload):
+    """Branch-free scan (it vectorises) for any divergence of :func:`check_state`."""
+    bad = False
+    for k in range(y.shape[0]):
+        bad |= not math.isfinite(y[k])
+    for i in range(n):
+        b = L.NX * i
+        bad |= abs(y[b + L.PHI]) > L.ATTITUDE_LIMIT
+        bad |= abs(y[b + L.THETA]) > L.ATTITUDE_LIMIT
+        for k in range(3):
+            bad |= abs(y[b + k]) > L.POSITION_LIMIT
+    if has_payload:
+        for k in range(3):
+            bad |= abs(y[L.NX * n + k]) > L.POSITION_LIMIT
+    return bad
+
+
 @kernel()
 def check_state(y, n, has_payload):
     """Divergence test (SPEC §8): returns (status, quad, state index); quad = -1 for the
-    payload or the controller states, -1 as state index when none."""
+    payload or the controller states, -1 as state index when none.
+
+    Every step runs the branch-free scan; the search for the culprit, in a fixed order
+    (quads, then payload and weights), only when the scan finds one."""
+    if not _any_limit_crossed(y, n, has_payload):
+        return L.ST_COMPLETED, -1, -1
     for i in range(n):
         b = L.NX * i
         for k in range(L.NX):
@@ -108,15 +131,9 @@ def check_state(y, n, has_payload):
         for k in range(3):
             if abs(y[b + k]) > L.POSITION_LIMIT:
                 return L.ST_POSITION, i, k
-    # payload and network weights: a branch-free scan that vectorises; search for the culprit
-    # only when there is one
-    bad = False
     for k in range(L.NX * n, y.shape[0]):
-        bad |= not math.isfinite(y[k])
-    if bad:
-        for k in range(L.NX * n, y.shape[0]):
-            if not math.isfinite(y[k]):
-                return L.ST_NONFINITE, -1, k - L.NX * n
+        if not math.isfinite(y[k]):
+            return L.ST_NONFINITE, -1, k - L.NX * n
     if has_payload:
         off = L.NX * n
         for k in range(3):

@@ -188,10 +188,18 @@ def control(t, y, model, work, u, theta_rate):
         surfaces_and_brackets(y[L.NX * i: L.NX * i + L.NX], work.ref[i], work.e_pos[i],
                               work.e_vel[i], cp, work.s[i], work.brk[i])
     if kind == L.CTRL_SMC_UNKNOWN:
+        # read before the loop: its stores could alias cp, which would force a reload and a
+        # division by kappa per surface instead of one reciprocal
+        sw = int(cp[L.CP_SWITCH])
+        kappa = cp[L.CP_KAPPA]
+        e0, e1, e2, e3 = cp[L.CP_EPS], cp[L.CP_EPS + 1], cp[L.CP_EPS + 2], cp[L.CP_EPS + 3]
         for i in range(n):
-            for k in range(4):
-                work.brk[i, k] += cp[L.CP_EPS + k] * switching(
-                    work.s[i, k], int(cp[L.CP_SWITCH]), cp[L.CP_KAPPA])
+            si = work.s[i]
+            bi = work.brk[i]
+            bi[0] += e0 * switching(si[0], sw, kappa)
+            bi[1] += e1 * switching(si[1], sw, kappa)
+            bi[2] += e2 * switching(si[2], sw, kappa)
+            bi[3] += e3 * switching(si[3], sw, kappa)
     if kind == L.CTRL_SMC_KNOWN and sy[L.SY_PLANT] == L.PLANT_PAPER:
         _known_paper(y, model, work, u)
         return

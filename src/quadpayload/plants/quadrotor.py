@@ -40,8 +40,9 @@ def omega_r(u, qp):
 
 def trig_lanes(n: int) -> int:
     """Length of the angle buffer of :func:`attitude_trig`: the 3N angles padded to a multiple
-    of 8, so that its loop runs in whole SIMD vectors with no scalar remainder."""
-    return 8 * ((3 * n + 7) // 8)
+    of 4 (one AVX2 vector of doubles), so that its loop has no scalar remainder. Measured at
+    N = 3: 17 ns per quad with 12 lanes, 21 ns with 16."""
+    return 4 * ((3 * n + 3) // 4)
 
 
 @kernel()
