@@ -185,6 +185,8 @@ def diagnostics(t, y, u_applied, model, work, out):
     cp = model.cp
     plant_forces(y, u_applied, model, work)
     has_net = int(cp[L.CP_KIND]) == L.CTRL_NSMC
+    # SMC known on P1 solves the loop with the true f, which is f_true here (laws._known_paper)
+    known_p1 = int(cp[L.CP_KIND]) == L.CTRL_SMC_KNOWN and model.sy[L.SY_PLANT] == L.PLANT_PAPER
     h = work.sigma.shape[0] // n
     off = L.NX * n + (L.NPAY if model.sy[L.SY_PLANT] == L.PLANT_CABLE else 0)
     for i in range(n):
@@ -194,7 +196,7 @@ def diagnostics(t, y, u_applied, model, work, out):
             row[L.D_S + k] = work.s[i, k]
         true_f(y, u_applied, i, model, work, row[L.D_F_TRUE: L.D_F_TRUE + 6])
         for k in range(6):
-            row[L.D_F_MODEL + k] = work.fmodel[i, k]
+            row[L.D_F_MODEL + k] = row[L.D_F_TRUE + k] if known_p1 else work.fmodel[i, k]
         v = 0.0
         for k in range(4):
             row[L.D_LUMP_TRUE + k] = lumped(row[L.D_F_TRUE: L.D_F_TRUE + 6], cp, k)

@@ -11,7 +11,8 @@
 - NSMC, eq. 26 with the input gains restored (R13) and no switching term (Remark 4.2); the
   network's weights adapt by eq. 27 with R14.
 
-Every law writes the f it used (surface order) to ``work.fmodel`` for the diagnostics.
+Every law writes the f it used (surface order) to ``work.fmodel`` for the diagnostics, except
+the SMC with known dynamics on P1, whose f is the true f under the solved inputs.
 """
 
 from __future__ import annotations
@@ -58,16 +59,18 @@ def true_f(y, u, i, model, work, out):
 
 @kernel(inline="always")
 def _rank_one_solve(d, p, w, c, r, out):
-    """Solve (diag(d) + c p w^T) x = r by Sherman-Morrison, O(N)."""
+    """Solve (diag(d) + c p w^T) x = r by Sherman-Morrison, O(N). Overwrites d with 1/d
+    (one division per row instead of three)."""
     n = d.shape[0]
     wdr = 0.0
     wdp = 0.0
     for j in range(n):
-        wdr += w[j] * r[j] / d[j]
-        wdp += w[j] * p[j] / d[j]
+        d[j] = 1.0 / d[j]
+        wdr += w[j] * r[j] * d[j]
+        wdp += w[j] * p[j] * d[j]
     scale = c * wdr / (1.0 + c * wdp)
     for j in range(n):
-        out[j] = (r[j] - scale * p[j]) / d[j]
+        out[j] = (r[j] - scale * p[j]) * d[j]
 
 
 @kernel()
@@ -151,10 +154,8 @@ def _known_paper(y, model, work, u):
                 u[i, 1 + ch] = rhs[ch * n + i]
     for i in range(n):
         u[i, 3] = work.u_scratch[i, 3]
-    # the f this law used is the true f under the solved inputs
-    paper_forces(u, sy, model.beta_cs, work.fext)
-    for i in range(n):
-        true_f(y, u, i, model, work, work.fmodel[i])
+    # the f this law used is the true f under the solved inputs: the diagnostics log it as
+    # such (engine.diagnostics), so it is not formed here, in every stage
 
 
 @kernel()
