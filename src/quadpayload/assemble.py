@@ -121,10 +121,10 @@ def controller_vector(s: Scenario) -> np.ndarray:
     v[L.CP_R13] = 0.0 if c.control_law == "restored" else 1.0
     v[L.CP_H] = c.hidden_units
     v[L.CP_NIN] = L.N_IN
-    v[L.CP_SCALE_POS] = c.input_scale.position
-    v[L.CP_SCALE_VEL] = c.input_scale.velocity
-    v[L.CP_SCALE_ANG] = c.input_scale.angle
-    v[L.CP_SCALE_RATE] = c.input_scale.rate
+    v[L.CP_INV_SCALE_POS] = 1.0 / c.input_scale.position
+    v[L.CP_INV_SCALE_VEL] = 1.0 / c.input_scale.velocity
+    v[L.CP_INV_SCALE_ANG] = 1.0 / c.input_scale.angle
+    v[L.CP_INV_SCALE_RATE] = 1.0 / c.input_scale.rate
     return v
 
 

@@ -97,10 +97,10 @@ CP_ADAPT_SIGN = 30  # R14: -1 Lyapunov-consistent (default), +1 printed
 CP_R13 = 31       # R13: 0 input gains restored, 1 printed (26)
 CP_H = 32         # hidden units h
 CP_NIN = 33       # network inputs n
-CP_SCALE_POS = 34  # input scaling [m], [m/s], [rad], [rad/s]
-CP_SCALE_VEL = 35
-CP_SCALE_ANG = 36
-CP_SCALE_RATE = 37
+CP_INV_SCALE_POS = 34  # derived: 1 / input scale [1/m], [s/m], [1/rad], [s/rad]
+CP_INV_SCALE_VEL = 35  # (the hot path multiplies, never divides)
+CP_INV_SCALE_ANG = 36
+CP_INV_SCALE_RATE = 37
 NCP = 38
 
 CTRL_NONE = 0

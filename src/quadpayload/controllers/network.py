@@ -38,17 +38,18 @@ def network_inputs(y, i, n, ref, e_pos, e_vel, e_sum, cp, out):
     neighbour term is a mean, not a list, so the input size does not grow with N.
     """
     b = L.NX * i
-    sp = 1.0 / cp[L.CP_SCALE_POS]
-    sv = 1.0 / cp[L.CP_SCALE_VEL]
-    sa = 1.0 / cp[L.CP_SCALE_ANG]
-    sr = 1.0 / cp[L.CP_SCALE_RATE]
+    sp = cp[L.CP_INV_SCALE_POS]
+    sv = cp[L.CP_INV_SCALE_VEL]
+    sa = cp[L.CP_INV_SCALE_ANG]
+    sr = cp[L.CP_INV_SCALE_RATE]
+    mean_neighbour = sp / (n - 1)
     for a in range(3):
         out[a] = e_pos[i, a] * sp
         out[3 + a] = e_vel[i, a] * sv
         out[9 + a] = y[b + 9 + a] * sr
         out[12 + a] = y[b + 6 + a] * sv
         # mean_j!=i (e_j - e_i) = (sum_j e_j - n e_i) / (n - 1); e_sum is precomputed once
-        out[15 + a] = (e_sum[a] - n * e_pos[i, a]) / (n - 1) * sp
+        out[15 + a] = (e_sum[a] - n * e_pos[i, a]) * mean_neighbour
     out[6] = y[b + L.PHI] * sa
     out[7] = y[b + L.THETA] * sa
     out[8] = (y[b + L.PSI] - ref[L.R_PSI]) * sa
