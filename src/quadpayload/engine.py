@@ -20,7 +20,7 @@ import math
 import numpy as np
 
 from . import layout as L
-from .controllers.laws import control, plant_forces, true_f
+from .controllers.laws import control, control_inline, plant_forces, true_f
 from .controllers.surfaces import lumped
 from .numerics import kernel
 from .plants.quadrotor import attitude_trig, quad_derivative, trig_lanes
@@ -73,7 +73,7 @@ def closed_loop_rhs(t, y, model, work, u_held, rate_held, sampled, dy):
         attitude_trig(y, n, work.trig, work.trig_scratch)
     else:
         u = work.u
-        control(t, y, model, work, u, dy[n_plant:])
+        control_inline(t, y, model, work, u, dy[n_plant:])
     plant_derivative(y, u, model, work, dy)
     return n
 

@@ -98,7 +98,7 @@ def _min_jerk(tau):
     return s, ds, dds
 
 
-@kernel(inline="always")
+@kernel()
 def leader_state(t, traj, out):
     """Leader's desired position, velocity, acceleration (world frame, m, m/s, m/s^2) and yaw,
     yaw rate, yaw acceleration at time ``t``, written to ``out[0:12]`` (layout ``R_*``).

@@ -158,8 +158,7 @@ def _known_paper(y, model, work, u):
     # such (engine.diagnostics), so it is not formed here, in every stage
 
 
-@kernel()
-def control(t, y, model, work, u, theta_rate):
+def _control(t, y, model, work, u, theta_rate):
     """Inputs ``u`` (N, 4) of every quad at (t, y) and, for the NSMC, the weight rates.
 
     ``theta_rate`` has the length of the network-weight block of y (empty otherwise).
@@ -257,3 +256,11 @@ def control(t, y, model, work, u, theta_rate):
         u[i, 1] = (b[1] - cp[a + 4] * fm[1] - cp[a + 6] * fm[2]) / (cp[a + 6] * g3)
         u[i, 2] = (b[2] - cp[a + 8] * fm[3] - cp[a + 10] * fm[4]) / (cp[a + 10] * g5)
         u[i, 3] = (b[3] - cp[a + 12] * fm[5]) / (cp[a + 12] * g6)
+
+
+# One source, two compiled forms: inlined into the integrator's right-hand side, where a call
+# would copy the Model and Work bundles (some 200 machine words) onto the stack in every stage,
+# and a called function everywhere else, so that the big body is compiled once more, not four
+# times more.
+control = kernel()(_control)
+control_inline = kernel(inline="always")(_control)

@@ -19,7 +19,7 @@ from .. import layout as L
 from ..numerics import kernel
 
 
-@kernel(inline="always")
+@kernel()
 def cable_forces(y, sy, fext, tension, payload_force):
     """Cable tensions [N], forces on the quads ``fext`` (N, 3) [N] and the total force on the
     payload ``payload_force`` (3,) [N] (cables, gravity, drag, ground)."""
