@@ -9,6 +9,10 @@ Usage::
 Rows: P1 (paper) and P2 (cable) for N = 3, 10, 30, 100 at dt = 1 ms with each controller, and
 the 120 s paper scenarios; the ratio to the scipy RK45 reference path on the same scenario.
 Throughput excludes compilation, which is measured separately in a fresh process. One thread.
+
+The 120 s runs go round-robin for ``--rounds`` rounds and report best and median: on a shared
+machine whose speed changes from minute to minute, the best is the code's throughput and the
+median what a user sees at a random moment.
 """
 
 from __future__ import annotations
@@ -64,6 +68,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="N = 3, 10 and shorter runs")
     ap.add_argument("--json", default="benchmarks/results/engine.json")
+    ap.add_argument("--rounds", type=int, default=7,
+                    help="rounds of the three 120 s paper runs (best and median reported)")
     args = ap.parse_args(argv)
     sizes = (3, 10) if args.quick else (3, 10, 30, 100)
     rows = []
@@ -90,16 +96,29 @@ def main(argv=None) -> int:
                 rows.append(row)
                 print(f"{row['case']:44s} {n:4d} {t_final:6.1f} {wall:8.3f} "
                       f"{row['quad_s_per_s']:10.0f} {row['ns_per_quad_step']:13.1f}")
-    # the paper's 120 s runs, and the RK45 reference path on paper-smc-known
-    for sid in ("paper-smc-known", "paper-smc-unknown", "paper-nsmc"):
-        scn = qp.load_scenario(sid)
-        wall, res = timed(scn, repeats=2)
-        row = {"case": f"{sid} 120 s", "n": 3, "sim_s": 120.0, "wall_s": wall,
-               "quad_s_per_s": 3 * 120.0 / wall, "status": res.message,
-               "ns_per_quad_step": wall / scn.sim.n_steps / 3 * 1e9}
+    # the paper's 120 s runs (the cases the throughput targets name), round-robin over the
+    # three scenarios so that each samples the same stretch of a shared machine's speed; best
+    # and median of the rounds
+    paper = ("paper-smc-known", "paper-smc-unknown", "paper-nsmc")
+    walls: dict[str, list[float]] = {sid: [] for sid in paper}
+    results = {}
+    for _ in range(args.rounds):
+        for sid in paper:
+            scn = qp.load_scenario(sid)
+            t0 = time.perf_counter()
+            results[sid] = qp.simulate(scn)
+            walls[sid].append(time.perf_counter() - t0)
+    print(f"120 s paper runs, {args.rounds} rounds: best (median) wall s, quad-s/s, ns/quad/step")
+    for sid in paper:
+        steps = qp.load_scenario(sid).sim.n_steps
+        best, median = min(walls[sid]), float(np.median(walls[sid]))
+        row = {"case": f"{sid} 120 s", "n": 3, "sim_s": 120.0, "wall_s": best,
+               "wall_s_median": median, "rounds": args.rounds,
+               "quad_s_per_s": 3 * 120.0 / best, "quad_s_per_s_median": 3 * 120.0 / median,
+               "status": results[sid].message, "ns_per_quad_step": best / steps / 3 * 1e9}
         rows.append(row)
-        print(f"{row['case']:44s} {3:4d} {120.0:6.1f} {wall:8.3f} {row['quad_s_per_s']:10.0f} "
-              f"{row['ns_per_quad_step']:13.1f}")
+        print(f"{row['case']:44s} {3:4d} {120.0:6.1f} {best:8.3f} {row['quad_s_per_s']:10.0f} "
+              f"{row['ns_per_quad_step']:13.1f}   median {row['quad_s_per_s_median']:6.0f}")
     t_ref = 20.0
     rk4 = qp.load_scenario("paper-smc-known", {"sim.t_final": t_ref})
     rk45 = qp.load_scenario("paper-smc-known", {"sim.t_final": t_ref, "sim.integrator": "rk45"})

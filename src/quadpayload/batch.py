@@ -26,7 +26,7 @@ from numba import prange
 from . import layout as L
 from .assemble import Assembly, assemble
 from .config import Scenario
-from .engine import _log_row, integrate_rk4, make_work
+from .engine import integrate_rk4, make_work
 from .results import Result, RunStatus
 
 MODEL_FIELDS = L.Model._fields
@@ -46,7 +46,6 @@ def batch_rk4(models, works, y, dt, n_steps, sample_every, log_every, u_held, ra
     ``out_status[r]`` and the step it stopped at, times dt, in ``out_time[r]``. The final state is
     logged as in :func:`quadpayload.simulation.simulate`."""
     n_runs = y.shape[0]
-    n_log = log_t.shape[1]
     for r in prange(n_runs):
         model = L.Model(models.qp[r], models.qn[r], models.sy[r], models.cp[r], models.traj[r],
                         models.offsets[r], models.beta_cs[r], models.H[r])
@@ -56,14 +55,10 @@ def batch_rk4(models, works, y, dt, n_steps, sample_every, log_every, u_held, ra
                       works.varpi[r], works.sigma[r], works.col_a[r], works.col_b[r],
                       works.col_c[r], works.u_scratch[r], works.rate_scratch[r], works.dense[r],
                       works.dense_rhs[r], works.trig[r], works.trig_scratch[r])
-        yr = y[r]
         code, quad, state, at = integrate_rk4(
-            yr, 0.0, dt[r], 0, n_steps[r], sample_every[r], log_every[r], model, work, u_held[r],
-            rate_held[r], stages[r], ytmp[r], log_t[r], log_y[r], log_diag[r], log_idx[r])
-        if code == L.ST_COMPLETED and log_idx[r, 0] < n_log:
-            _log_row(n_steps[r] * dt[r], yr, sample_every[r] > 0, u_held[r], model, work,
-                     log_t[r], log_y[r], log_diag[r], log_idx[r, 0])
-            log_idx[r, 0] += 1
+            y[r], 0.0, dt[r], 0, n_steps[r], sample_every[r], log_every[r], model, work,
+            u_held[r], rate_held[r], stages[r], ytmp[r], log_t[r], log_y[r], log_diag[r],
+            log_idx[r], True)
         out_status[r, 0] = code
         out_status[r, 1] = quad
         out_status[r, 2] = state

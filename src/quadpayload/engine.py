@@ -216,23 +216,28 @@ def diagnostics(t, y, u_applied, model, work, out):
         row[L.D_TENSION] = work.tension[i] if model.sy[L.SY_PLANT] == L.PLANT_CABLE else 0.0
 
 
-@kernel()
-def _log_row(t, y, sampled, u_held, model, work, log_t, log_y, log_diag, idx):
-    n = u_held.shape[0]
-    n_log_state = log_y.shape[1]
-    if sampled:
-        control(t, y, model, work, work.u_scratch, work.rate_scratch)
-        u = u_held
-    else:
-        control(t, y, model, work, work.u, work.rate_scratch)
-        u = work.u
-    diagnostics(t, y, u, model, work, log_diag[idx])
+@kernel(inline="always")
+def _write_log_row(t, y, u_applied, model, work, log_t, log_y, log_diag, idx):
+    """Log row ``idx`` at (t, y); :func:`control` must have just run at the same (t, y)."""
+    n = u_applied.shape[0]
+    diagnostics(t, y, u_applied, model, work, log_diag[idx])
     log_t[idx] = t
-    for k in range(n_log_state):
+    for k in range(log_y.shape[1]):
         log_y[idx, k] = y[k]
     for i in range(n):
         for k in range(L.NREF):
             log_diag[idx, i, L.NDIAG + k] = work.ref[i, k]
+
+
+@kernel()
+def _log_row(t, y, sampled, u_held, model, work, log_t, log_y, log_diag, idx):
+    """Evaluate the controller at (t, y) and log it (the RK45 path; RK4 logs in its loop)."""
+    if sampled:
+        control(t, y, model, work, work.u_scratch, work.rate_scratch)
+        _write_log_row(t, y, u_held, model, work, log_t, log_y, log_diag, idx)
+    else:
+        control(t, y, model, work, work.u, work.rate_scratch)
+        _write_log_row(t, y, work.u, model, work, log_t, log_y, log_diag, idx)
 
 
 # classical RK4 tableau: stage nodes and final weights
@@ -242,36 +247,60 @@ RK4_WEIGHTS = (1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0)
 
 @kernel()
 def integrate_rk4(y, t0, dt, step_begin, step_end, sample_every, log_every, model, work,
-                  u_held, rate_held, stages, ytmp, log_t, log_y, log_diag, log_idx):
+                  u_held, rate_held, stages, ytmp, log_t, log_y, log_diag, log_idx, log_final):
     """Advance ``y`` in place from step ``step_begin`` to ``step_end`` by classical RK4.
 
     ``stages`` is a (4, ny) scratch array. ``sample_every = 0`` selects continuous control;
     otherwise the controller runs at steps that are multiples of it. Logged at steps that are
-    multiples of ``log_every`` (into row ``log_idx[0]``, incremented). Returns
-    (status, quad, state, step) at the first divergence, or (ST_COMPLETED, -1, -1, step_end).
-    The chunked interface lets Python show progress between calls.
+    multiples of ``log_every`` (into row ``log_idx[0]``, incremented) and, with ``log_final``,
+    at ``step_end`` once the run completes. Returns (status, quad, state, step) at the first
+    divergence, or (ST_COMPLETED, -1, -1, step_end). The chunked interface lets Python show
+    progress between calls.
+
+    The controller has one call site, inlined (a call would copy the Model and Work bundles in
+    every stage, and each inlined copy costs seconds of compilation): every stage in
+    continuous mode, stage 0 of a sample or log step in sampled mode. A log row reuses stage
+    0's evaluation at (t, y).
     """
     n = u_held.shape[0]
     has_payload = model.sy[L.SY_PLANT] == L.PLANT_CABLE
     sampled = sample_every > 0
     ny = y.shape[0]
-    for step in range(step_begin, step_end):
+    n_plant = ny - rate_held.shape[0]
+    for step in range(step_begin, step_end + (1 if log_final else 0)):
         t = t0 + step * dt
-        if sampled and step % sample_every == 0:
-            control(t, y, model, work, u_held, rate_held)
-        if step % log_every == 0:
-            _log_row(t, y, sampled, u_held, model, work, log_t, log_y, log_diag, log_idx[0])
-            log_idx[0] += 1
-        # one call site for the right-hand side, so that it is inlined once
-        # (row slices, not 2-D indexing: LLVM vectorises these loops only over slices)
+        final = step == step_end  # the log-only pass at the end state
+        is_log = final or step % log_every == 0
+        is_sample = sampled and not final and step % sample_every == 0
+        u_applied = u_held if sampled else work.u
+        # row slices, not 2-D indexing: LLVM vectorises these loops only over slices
         for st in range(4):
             if st > 0:
                 h = RK4_NODES[st] * dt
                 prev = stages[st - 1]
                 for k in range(ny):
                     ytmp[k] = y[k] + h * prev[k]
-            closed_loop_rhs(t + RK4_NODES[st] * dt, ytmp if st > 0 else y, model, work,
-                            u_held, rate_held, sampled, stages[st])
+            ys = ytmp if st > 0 else y
+            dy = stages[st]
+            if not sampled or (st == 0 and (is_sample or is_log)):
+                if not sampled:
+                    u_out, rate_out = work.u, dy[n_plant:]
+                elif is_sample:
+                    u_out, rate_out = u_held, rate_held
+                else:  # a log step between samples: evaluate, apply the held inputs
+                    u_out, rate_out = work.u_scratch, work.rate_scratch
+                control_inline(t + RK4_NODES[st] * dt, ys, model, work, u_out, rate_out)
+            else:
+                attitude_trig(ys, n, work.trig, work.trig_scratch)
+            if st == 0 and is_log:
+                _write_log_row(t, y, u_applied, model, work, log_t, log_y, log_diag, log_idx[0])
+                log_idx[0] += 1
+                if final:
+                    return L.ST_COMPLETED, -1, -1, step_end
+            if sampled:
+                for k in range(rate_held.shape[0]):
+                    dy[n_plant + k] = rate_held[k]
+            plant_derivative(ys, u_applied, model, work, dy)
         s0, s1, s2, s3 = stages[0], stages[1], stages[2], stages[3]
         for k in range(ny):
             ytmp[k] = y[k] + dt * (RK4_WEIGHTS[0] * s0[k] + RK4_WEIGHTS[1] * s1[k]

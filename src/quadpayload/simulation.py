@@ -10,7 +10,7 @@ from scipy.integrate import solve_ivp
 from . import layout as L
 from .assemble import Assembly, assemble
 from .config import Scenario
-from .engine import _log_row, divergence_margin, integrate_rk4, log_sample, make_work, rhs_function
+from .engine import divergence_margin, integrate_rk4, log_sample, make_work, rhs_function
 from .results import Result, RunStatus
 
 
@@ -46,21 +46,17 @@ def _run_rk4(s: Scenario, a: Assembly, progress: bool):
     try:
         while step < n_steps:
             end = min(step + chunk, n_steps)
+            # the final state is always logged, on the log grid or not (log_final)
             code, quad, state, at = integrate_rk4(
                 y, 0.0, sim.dt, step, end, sim.sample_every, log_every, a.model, work,
-                u_held, rate_held, stages, ytmp, log_t, log_y, log_diag, log_idx)
+                u_held, rate_held, stages, ytmp, log_t, log_y, log_diag, log_idx,
+                end == n_steps)
             if bar is not None:
                 bar.update(round((at - step) * sim.dt, 6))
             if code != L.ST_COMPLETED:
                 status = RunStatus(int(code), int(quad), int(state), at * sim.dt)
                 break
             step = end
-        else:
-            # the final state is always logged, on the log grid or not
-            if log_idx[0] < n_log:
-                _log_row(n_steps * sim.dt, y, sim.sample_every > 0, u_held, a.model, work,
-                         log_t, log_y, log_diag, log_idx[0])
-                log_idx[0] += 1
     finally:
         if bar is not None:
             bar.close()
