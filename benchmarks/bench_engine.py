@@ -122,6 +122,10 @@ def main(argv=None) -> int:
     t_ref = 20.0
     rk4 = qp.load_scenario("paper-smc-known", {"sim.t_final": t_ref})
     rk45 = qp.load_scenario("paper-smc-known", {"sim.t_final": t_ref, "sim.integrator": "rk45"})
+    # warm the reference path first: its kernels (the rhs for scipy, the per-sample logger) are
+    # compiled on first use, apart from the RK4 kernel's
+    qp.simulate(qp.load_scenario("paper-smc-known", {"sim.t_final": 0.01,
+                                                     "sim.integrator": "rk45"}))
     w4, r4 = timed(rk4, 2)
     w45, r45 = timed(rk45, 1)
     diff = float(np.abs(r4.states[:, : L.NX * 3] - r45.states[:, : L.NX * 3]).max())
