@@ -11,7 +11,9 @@ differ (so the runs are not identical), on 1 and 2 numba threads. Timed: the com
 kernel alone (:func:`quadpayload.batch.batch_rk4`, arrays already stacked), best of a few
 repeats for small batches, with the CPU seconds the process got per wall second
 (``cpu``: about the thread count on an idle machine); compilation is excluded (one warm-up
-call per thread count). Also printed: the whole ``simulate_batch`` + metrics path per run.
+call per thread count). The thread counts alternate for ``--rounds`` rounds and each keeps its
+best, so that a change in a shared machine's speed does not masquerade as a scaling effect.
+Also printed: the whole ``simulate_batch`` + metrics path per run.
 Writes JSON (default benchmarks/results/batch.json) with the load average, which matters on a
 shared machine.
 """
@@ -64,6 +66,8 @@ def main() -> None:
     ap.add_argument("--t-final", type=float, default=2.0)
     ap.add_argument("--sizes", default="1,100,1000")
     ap.add_argument("--threads", default="1,2")
+    ap.add_argument("--rounds", type=int, default=3,
+                    help="rounds over the thread counts per batch size (best of them kept)")
     ap.add_argument("--json", type=Path, default=Path(__file__).parent / "results" / "batch.json")
     args = ap.parse_args()
     sizes = [int(v) for v in args.sizes.split(",")]
@@ -76,9 +80,15 @@ def main() -> None:
         for n_runs in sizes:
             scns = scenarios(sid, n_runs, args.t_final)
             quads = scns[0].formation.n
+            repeats = 10 if n_runs == 1 else (3 if n_runs <= 100 else 1)
+            # thread counts alternate round by round, so that a change in the shared
+            # machine's speed hits both alike; best of the rounds for each
+            timed = {t: (np.inf, 0.0) for t in thread_counts}
+            for _ in range(args.rounds):
+                for threads in thread_counts:
+                    timed[threads] = min(timed[threads], time_kernel(scns, threads, repeats))
             for threads in thread_counts:
-                repeats = 10 if n_runs == 1 else (3 if n_runs <= 100 else 1)
-                wall, cpu_share = time_kernel(scns, threads, repeats)
+                wall, cpu_share = timed[threads]
                 rows.append({"scenario": sid, "runs": n_runs, "threads": threads,
                              "t_final_s": args.t_final, "wall_s": wall,
                              "cpu_s_per_wall_s": cpu_share,
