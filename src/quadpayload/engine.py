@@ -93,11 +93,9 @@ def rhs_function(model: L.Model, work: L.Work, n_theta: int):
 
 
 @kernel(inline="always")
-def _any_limit_crossed(y, n, has_payload):
-    """Branch-free scan (it vectorises) for any divergence of :func:`check_state`."""
+def _limits_crossed(y, n, has_payload):
+    """Branch-free test of the attitude and position limits of :func:`check_state`."""
     bad = False
-    for k in range(y.shape[0]):
-        bad |= not math.isfinite(y[k])
     for i in range(n):
         b = L.NX * i
         bad |= abs(y[b + L.PHI]) > L.ATTITUDE_LIMIT
@@ -115,10 +113,9 @@ def check_state(y, n, has_payload):
     """Divergence test (SPEC §8): returns (status, quad, state index); quad = -1 for the
     payload or the controller states, -1 as state index when none.
 
-    Every step runs the branch-free scan; the search for the culprit, in a fixed order
-    (quads, then payload and weights), only when the scan finds one."""
-    if not _any_limit_crossed(y, n, has_payload):
-        return L.ST_COMPLETED, -1, -1
+    The integrator tests finiteness and the limits branch-free every step and calls this
+    search for the culprit, in a fixed order (quads, then payload and weights), only on a hit.
+    """
     for i in range(n):
         b = L.NX * i
         for k in range(L.NX):
@@ -302,12 +299,19 @@ def integrate_rk4(y, t0, dt, step_begin, step_end, sample_every, log_every, mode
                     dy[n_plant + k] = rate_held[k]
             plant_derivative(ys, u_applied, model, work, dy)
         s0, s1, s2, s3 = stages[0], stages[1], stages[2], stages[3]
+        # probe = sum of new_y * 0: 0 if every new state is finite, NaN otherwise (inf * 0 is
+        # NaN; our fast-math flags keep NaN semantics, so x * 0 is not folded to 0); formed in
+        # the same vectorised pass, not in a second scan over the network weights
+        probe = 0.0
         for k in range(ny):
-            ytmp[k] = y[k] + dt * (RK4_WEIGHTS[0] * s0[k] + RK4_WEIGHTS[1] * s1[k]
-                                   + RK4_WEIGHTS[2] * s2[k] + RK4_WEIGHTS[3] * s3[k])
-        status, quad, state = check_state(ytmp, n, has_payload)
-        if status != L.ST_COMPLETED:
-            return status, quad, state, step + 1
+            v = y[k] + dt * (RK4_WEIGHTS[0] * s0[k] + RK4_WEIGHTS[1] * s1[k]
+                             + RK4_WEIGHTS[2] * s2[k] + RK4_WEIGHTS[3] * s3[k])
+            ytmp[k] = v
+            probe += v * 0.0
+        if not math.isfinite(probe) or _limits_crossed(ytmp, n, has_payload):
+            status, quad, state = check_state(ytmp, n, has_payload)
+            if status != L.ST_COMPLETED:
+                return status, quad, state, step + 1
         for k in range(ny):
             y[k] = ytmp[k]
     return L.ST_COMPLETED, -1, -1, step_end
