@@ -1,7 +1,9 @@
 """Closed-loop simulation: compiled fixed-step RK4 kernel and a scipy RK45 reference path.
 
-Both paths call the same compiled right-hand side :func:`closed_loop_rhs`; there is no second
-copy of the equations. Two control modes (SPEC §8):
+Both paths evaluate the same compiled functions, :func:`quadpayload.controllers.laws.control`
+and :func:`plant_derivative`: the RK45 path through :func:`closed_loop_rhs`, the RK4 kernel
+inside its stage loop, where the controller has a single inlined call site that the samples
+and the log rows share. There is no second copy of the equations. Two control modes (SPEC §8):
 
 - continuous: the controller is evaluated inside every integrator stage (the paper's ode45 run);
   the NSMC's weights are states of the closed loop, integrated by the same integrator;
@@ -62,8 +64,9 @@ def plant_derivative(y, u, model, work, dy):
 
 @kernel(inline="always")
 def closed_loop_rhs(t, y, model, work, u_held, rate_held, sampled, dy):
-    """dy/dt of the closed loop. Continuous mode evaluates the controller at (t, y); sampled mode
-    applies the held inputs and weight rates."""
+    """dy/dt of the closed loop (the RK45 path and the tests; :func:`integrate_rk4` runs the
+    same steps in its stage loop). Continuous mode evaluates the controller at (t, y); sampled
+    mode applies the held inputs and weight rates."""
     n = u_held.shape[0]
     n_plant = dy.shape[0] - rate_held.shape[0]
     if sampled:
