@@ -261,9 +261,9 @@ def _control(t, y, model, work, u, theta_rate):
         u[i, 3] = (b[3] - cp[a + 12] * fm[5]) / (cp[a + 12] * g6)
 
 
-# One source, two compiled forms: inlined into the integrator's right-hand side, where a call
-# would copy the Model and Work bundles (some 200 machine words) onto the stack in every stage,
-# and a called function everywhere else, so that the big body is compiled once more, not four
-# times more.
+# One source, two compiled forms: inlined at the RK4 kernel's single controller call site (and
+# in the RK45 path's rhs), where a call would copy the Model and Work bundles (some 200 machine
+# words) onto the stack in every stage; and a called function for the RK45 path's per-sample
+# logger, which needs no inlined copy of its own (each costs seconds of compilation).
 control = kernel()(_control)
 control_inline = kernel(inline="always")(_control)
