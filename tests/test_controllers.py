@@ -8,7 +8,12 @@ import pytest
 from quadpayload import layout as L
 from quadpayload import load_scenario, simulate
 from quadpayload.assemble import assemble, surface_coefficients
-from quadpayload.controllers.network import OUTPUT_COEFF, OUTPUT_SURFACE, outputs_and_rates
+from quadpayload.controllers.network import (
+    OUTPUT_COEFF,
+    OUTPUT_SURFACE,
+    hidden_preactivation,
+    outputs_and_rates,
+)
 from quadpayload.controllers.surfaces import coupled_surface_gains
 
 
@@ -92,12 +97,12 @@ def test_u4_at_t0_matches_the_paper_magnitudes():
 
 # --- NSMC (eqs. 23-27, R12-R14) ---------------------------------------------------------------
 
-def test_adaptation_rate_is_the_r14_formula():
+@pytest.mark.parametrize("h", [20, 3, 7, 22])  # the default, and vector tails of 3, 3, 2
+def test_adaptation_rate_is_the_r14_formula(h):
     # hand-made inputs: d theta_k/dt = gamma (-a_k s_c(k) sigma - k_n theta_k)
     a = assemble(load_scenario("paper-nsmc", {"controller.gamma": 2.5, "controller.k_n": 0.3}))
     cp = a.model.cp
     rng = np.random.default_rng(7)
-    h = 20
     theta = rng.normal(size=L.N_OUT * h)
     sigma = np.tanh(rng.normal(size=h))
     s = np.array([0.4, -1.3, 2.2, -0.7])
@@ -121,6 +126,17 @@ def test_adaptation_rate_is_the_r14_formula():
     outputs_and_rates(theta, 0, sigma, s, cp_printed, f_hat, out_p, 0)
     np.testing.assert_allclose(out_p + 0.3 * 2.5 * theta, -(out + 0.3 * 2.5 * theta),
                                rtol=1e-12)
+
+
+@pytest.mark.parametrize("h", [20, 1, 6, 23])
+def test_hidden_layer_is_h_transpose_varpi(h):
+    # eq. 23 before the activation, against numpy, for the default h and vector tails
+    rng = np.random.default_rng(h)
+    H = rng.uniform(-1.0, 1.0, size=(L.N_IN, h))
+    varpi = rng.normal(size=L.N_IN)
+    out = np.full(h, np.nan)
+    hidden_preactivation(H, varpi, out)
+    np.testing.assert_allclose(out, H.T @ varpi, rtol=1e-13, atol=1e-14)
 
 
 def test_nsmc_weights_respect_identifiability():
