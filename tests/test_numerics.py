@@ -14,13 +14,16 @@ from quadpayload.numerics import sincos, solve_in_place, switching, tanh
 from quadpayload.plants.quadrotor import omega_r, rotor_forces
 
 
-def test_tanh_matches_libm_to_1e14_relative():
+def test_tanh_matches_libm_to_2e15_relative():
     x = np.concatenate([np.linspace(-25, 25, 20001), np.geomspace(1e-12, 1, 200),
                         -np.geomspace(1e-12, 1, 200)])
     ours = np.array([tanh(v) for v in x])
     ref = np.tanh(x)
-    assert np.all(np.abs(ours - ref) <= 1e-14 * np.maximum(np.abs(ref), 1e-300) + 1e-300)
+    assert np.all(np.abs(ours - ref) <= 2e-15 * np.maximum(np.abs(ref), 1e-300) + 1e-300)
     assert tanh(0.0) == 0.0 and tanh(50.0) == 1.0 and tanh(-50.0) == -1.0
+    # odd to the bit, signed zero included
+    np.testing.assert_array_equal(np.array([tanh(-v) for v in x]), -ours)
+    assert math.copysign(1.0, tanh(-0.0)) == -1.0
 
 
 def test_sincos_matches_libm():

@@ -33,21 +33,23 @@ def kernel(**options):
 def tanh(x):
     """tanh(x) in plain arithmetic, so that loops over it vectorise (libm's tanh does not).
 
-    exp(2|x|) - 1 = w is formed as expm1 of 2|x|/128 by its Taylor series (degree 12, truncation
-    < 2e-16 relative) followed by seven exact-form squarings ``(1 + w)^2 - 1 = w (2 + w)``, which
-    never subtract nearly equal numbers; then ``tanh|x| = w / (w + 2)``. The relative error is below
-    1e-14 everywhere (tested against math.tanh); |x| is clipped at 20 where tanh = 1 to 1e-17.
+    w = exp(2|x|) - 1 is formed as expm1 of r = 2|x|/32 by its Taylor series (degree 10)
+    followed by five exact-form squarings ``(1 + w)^2 - 1 = w (2 + w)``, which never subtract
+    nearly equal numbers; then ``tanh|x| = w / (w + 2)``. The truncation error is below 3e-17
+    relative for |x| <= 2. It grows with |x|, but there tanh is insensitive to w (relative
+    sensitivity 2 / (w + 2)), so the relative error of the result stays below 1e-15 everywhere
+    (9e-16 measured against numpy on [0, 20]; tested at 1e-14). |x| is clipped at 20, where
+    tanh = 1 to 1e-17. Twenty dependent operations and a division: degree 12 and seven
+    squarings, as before, were as accurate and 20 % slower in the activation loop.
     """
     a = min(abs(x), 20.0)
-    r = a * (2.0 / 128.0)
+    r = a * (2.0 / 32.0)
     w = r * (1.0 + r * (1.0 / 2.0 + r * (1.0 / 6.0 + r * (1.0 / 24.0 + r * (
         1.0 / 120.0 + r * (1.0 / 720.0 + r * (1.0 / 5040.0 + r * (1.0 / 40320.0 + r * (
-            1.0 / 362880.0 + r * (1.0 / 3628800.0 + r * (1.0 / 39916800.0 + r * (
-                1.0 / 479001600.0))))))))))))
-    for _ in range(7):
+            1.0 / 362880.0 + r * (1.0 / 3628800.0))))))))))
+    for _ in range(5):
         w = w * (2.0 + w)
-    t = w / (w + 2.0)
-    return t if x >= 0.0 else -t
+    return math.copysign(w / (w + 2.0), x)
 
 
 @kernel(inline="always")
