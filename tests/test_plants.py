@@ -31,6 +31,20 @@ def p1_hover_thrust(n, alpha, m=M, m_l=M_L, g=G):
     return (m * g + m_l * g) / (1.0 + (n - 1) * math.sin(alpha))
 
 
+def test_attitude_trig_rows_hold_cos_and_sin_of_every_quads_angles():
+    from quadpayload.plants.quadrotor import (C_PHI, C_PSI, C_THETA, S_PHI, S_PSI, S_THETA,
+                                              TRIG_WIDTH, attitude_trig)
+
+    n = 5
+    rng = np.random.default_rng(11)
+    y = rng.uniform(-1.5, 1.5, size=layout.NX * n)
+    trig = np.full((n, TRIG_WIDTH), np.nan)
+    attitude_trig(y, n, trig)
+    ang = y.reshape(n, layout.NX)[:, layout.PHI: layout.PSI + 1]
+    np.testing.assert_allclose(trig[:, [C_PHI, C_THETA, C_PSI]], np.cos(ang), atol=3e-15)
+    np.testing.assert_allclose(trig[:, [S_PHI, S_THETA, S_PSI]], np.sin(ang), atol=3e-15)
+
+
 def test_p1_hover_thrust_reference_value():
     # SPEC §4 and §9: 7.84 N for N = 3 ("less than the quad's own weight", 10.78 N)
     assert p1_hover_thrust(3, ALPHA) == pytest.approx(7.84, abs=1e-12)

@@ -62,3 +62,20 @@ def test_non_contiguous_or_wrong_dtype_is_refused_at_compile_time():
         load_first(np.zeros(8)[::2])
     with pytest.raises(TypingError, match="1-D contiguous float64"):
         load_first(np.zeros(8, dtype=np.float32))
+
+
+def test_arithmetic_kernels_compile_for_vec4_from_one_source():
+    # numerics.sincos uses only +, -, * and np.floor, which Vec4 supports lane-wise
+    from quadpayload.numerics import sincos
+
+    @njit(cache=False)
+    def lanes(x, out):
+        s, c = sincos(load4(x, 0))
+        store4(out, 0, s)
+        store4(out, 4, c - 1)
+
+    x = np.array([-2.9, -0.4, 1.3, 7.0])
+    out = np.zeros(8)
+    lanes(x, out)
+    np.testing.assert_allclose(out[:4], np.sin(x), atol=3e-15)
+    np.testing.assert_allclose(out[4:], np.cos(x) - 1, atol=3e-15)

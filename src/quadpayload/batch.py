@@ -54,7 +54,7 @@ def batch_rk4(models, works, y, dt, n_steps, sample_every, log_every, u_held, ra
                       works.s[r], works.brk[r], works.fmodel[r], works.gmodel[r],
                       works.varpi[r], works.sigma[r], works.col_a[r], works.col_b[r],
                       works.col_c[r], works.u_scratch[r], works.rate_scratch[r], works.dense[r],
-                      works.dense_rhs[r], works.trig[r], works.trig_scratch[r])
+                      works.dense_rhs[r], works.trig[r])
         code, quad, state, at = integrate_rk4(
             y[r], 0.0, dt[r], 0, n_steps[r], sample_every[r], log_every[r], model, work,
             u_held[r], rate_held[r], stages[r], ytmp[r], log_t[r], log_y[r], log_diag[r],

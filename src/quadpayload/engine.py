@@ -25,7 +25,7 @@ from . import layout as L
 from .controllers.laws import control, control_inline, plant_forces, true_f
 from .controllers.surfaces import lumped
 from .numerics import kernel
-from .plants.quadrotor import attitude_trig, quad_derivative, trig_lanes
+from .plants.quadrotor import TRIG_WIDTH, attitude_trig, quad_derivative
 
 
 def make_work(n: int, hidden_units: int, n_theta: int) -> L.Work:
@@ -37,8 +37,7 @@ def make_work(n: int, hidden_units: int, n_theta: int) -> L.Work:
         fmodel=np.zeros((n, 6)), gmodel=np.zeros((n, 4)), varpi=np.zeros(L.N_IN),
         sigma=np.zeros(n * max(hidden_units, 1)), col_a=np.zeros(n), col_b=np.zeros(n),
         col_c=np.zeros(n), u_scratch=np.zeros((n, 4)), rate_scratch=np.zeros(n_theta),
-        dense=np.zeros((2 * n, 2 * n)), dense_rhs=np.zeros(2 * n), trig=np.zeros((n, 6)),
-        trig_scratch=np.zeros((3, trig_lanes(n))))
+        dense=np.zeros((2 * n, 2 * n)), dense_rhs=np.zeros(2 * n), trig=np.zeros((n, TRIG_WIDTH)))
 
 
 @kernel(inline="always")
@@ -73,7 +72,7 @@ def closed_loop_rhs(t, y, model, work, u_held, rate_held, sampled, dy):
         u = u_held
         for k in range(rate_held.shape[0]):
             dy[n_plant + k] = rate_held[k]
-        attitude_trig(y, n, work.trig, work.trig_scratch)
+        attitude_trig(y, n, work.trig)
     else:
         u = work.u
         control_inline(t, y, model, work, u, dy[n_plant:])
@@ -291,7 +290,7 @@ def integrate_rk4(y, t0, dt, step_begin, step_end, sample_every, log_every, mode
                     u_out, rate_out = work.u_scratch, work.rate_scratch
                 control_inline(t + RK4_NODES[st] * dt, ys, model, work, u_out, rate_out)
             else:
-                attitude_trig(ys, n, work.trig, work.trig_scratch)
+                attitude_trig(ys, n, work.trig)
             if st == 0 and is_log:
                 _write_log_row(t, y, u_applied, model, work, log_t, log_y, log_diag, log_idx[0])
                 log_idx[0] += 1

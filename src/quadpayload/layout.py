@@ -28,7 +28,7 @@ Model = namedtuple("Model", ["qp", "qn", "sy", "cp", "traj", "offsets", "beta_cs
 Work = namedtuple("Work", ["ref", "u", "fext", "tension", "pay_force", "e_pos", "e_vel",
                            "e_sum", "s", "brk", "fmodel", "gmodel", "varpi", "sigma",
                            "col_a", "col_b", "col_c", "u_scratch", "rate_scratch", "dense",
-                           "dense_rhs", "trig", "trig_scratch"])
+                           "dense_rhs", "trig"])
 
 # --- quad state (per quad) -------------------------------------------------------------------
 NX = 12

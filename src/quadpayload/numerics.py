@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 # LLVM fast-math flags that allow reassociation (vectorised reductions) and fused multiply-add
@@ -55,10 +56,15 @@ def tanh(x):
 @kernel(inline="always")
 def sincos(x):
     """(sin x, cos x) in plain arithmetic: Cody-Waite reduction by pi/2, then Taylor series on
-    [-pi/4, pi/4] (degrees 15 and 16) and a branch-free quadrant select. Absolute error below
-    3e-15 for |x| <= 1.6 (the attitude range) and 6e-14 for |x| <= 1000 rad (tested against
-    numpy); 2.7x faster than two libm calls in our loops."""
-    k = math.floor(x * 0.6366197723675814 + 0.5)
+    [-pi/4, pi/4] (degrees 15 and 16). Absolute error below 3e-15 for |x| <= 1.6 (the attitude
+    range) and 6e-14 for |x| <= 1000 rad (tested against numpy); 2.7x faster than two libm
+    calls in our loops.
+
+    The quadrant q = k mod 4 picks sin or cos of the reduced argument and a sign by arithmetic
+    on 0/1 and +-1 factors, which is exact, instead of branches: so the same source compiles
+    for a float64 and for a four-lane ``quadpayload.simd.Vec4`` (the attitude trig).
+    """
+    k = np.floor(x * 0.6366197723675814 + 0.5)
     r = (x - k * 1.5707963267341256) - k * 6.077100506506192e-11
     r2 = r * r
     s = r * (1.0 + r2 * (-1.0 / 6 + r2 * (1.0 / 120 + r2 * (-1.0 / 5040 + r2 * (
@@ -67,11 +73,15 @@ def sincos(x):
     c = 1.0 + r2 * (-0.5 + r2 * (1.0 / 24 + r2 * (-1.0 / 720 + r2 * (1.0 / 40320 + r2 * (
         -1.0 / 3628800 + r2 * (1.0 / 479001600 + r2 * (-1.0 / 87178291200 + r2 * (
             1.0 / 20922789888000))))))))
-    q = k - 4.0 * math.floor(k * 0.25)  # quadrant 0..3
-    swap = q == 1.0 or q == 3.0
-    s_q = c if swap else s
-    c_q = s if swap else c
-    return (-s_q if q >= 2.0 else s_q), (-c_q if (q == 1.0 or q == 2.0) else c_q)
+    q = k - 4.0 * np.floor(k * 0.25)  # quadrant 0..3
+    upper = np.floor(q * 0.5)  # 1 in quadrants 2, 3, where sin < 0
+    odd = q - 2.0 * upper  # 1 in quadrants 1, 3, where sin and cos swap
+    even = 1.0 - odd
+    q1 = q + 1.0
+    q1 = q1 - 4.0 * np.floor(q1 * 0.25)  # 1 + q mod 4: 2, 3 in quadrants 1, 2, where cos < 0
+    sin_sign = 1.0 - 2.0 * upper
+    cos_sign = 1.0 - 2.0 * np.floor(q1 * 0.5)
+    return sin_sign * (odd * c + even * s), cos_sign * (odd * s + even * c)
 
 
 @kernel(inline="always")

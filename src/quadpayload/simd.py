@@ -12,16 +12,22 @@ returned to Python. ``load4(a, i)`` and ``store4(a, i, v)`` touch ``a[i : i + 4]
 contiguous float64 array **without bounds checks**: the caller's loop bounds guarantee
 ``i + 4 <= a.shape[0]`` (the kernels here loop over ``range(0, h - 3, 4)`` and finish the
 ``h % 4`` tail with scalar code).
+
+``+``, ``-``, ``*`` and ``np.floor`` are defined on Vec4 (a number broadcasts), so a kernel
+written in that arithmetic, such as :func:`quadpayload.numerics.sincos`, compiles for a
+float64 and for a Vec4 from one source.
 """
 
 from __future__ import annotations
+
+import operator
 
 import numpy as np
 from llvmlite import ir
 from numba import config, types
 from numba.core import cgutils
 from numba.core.errors import TypingError
-from numba.extending import intrinsic, models, register_model
+from numba.extending import intrinsic, models, overload, register_model
 
 _LANES = 4
 _V4 = ir.VectorType(ir.DoubleType(), _LANES)
@@ -153,6 +159,33 @@ def add4(typingctx, a, b):
 
 
 @intrinsic
+def sub4(typingctx, a, b):
+    """``a - b`` lane-wise; a number broadcasts."""
+    for t in (a, b):
+        _check_operand(t)
+
+    def codegen(context, builder, sig, args):
+        x, y = _operands(context, builder, sig, args)
+        return builder.fsub(x, y)
+
+    return vec4(a, b), codegen
+
+
+@intrinsic
+def floor4(typingctx, a):
+    """``floor(a)`` lane-wise (llvm.floor: one ``vroundpd``)."""
+    if a != vec4:
+        raise TypingError(f"floor4 takes a Vec4, got {a}")
+
+    def codegen(context, builder, sig, args):
+        floor = cgutils.get_or_insert_function(builder.module, ir.FunctionType(_V4, [_V4]),
+                                               "llvm.floor.v4f64")
+        return builder.call(floor, [args[0]])
+
+    return vec4(a), codegen
+
+
+@intrinsic
 def hsum4(typingctx, a):
     """Sum of the four lanes, in the fixed order (a0 + a1) + (a2 + a3)."""
     if a != vec4:
@@ -164,6 +197,35 @@ def hsum4(typingctx, a):
 
     return types.float64(a), codegen
 
+
+
+def _vector_operands(*ts):
+    return any(t == vec4 for t in ts) and all(t == vec4 or isinstance(t, types.Number)
+                                              for t in ts)
+
+
+@overload(operator.add)
+def _add(a, b):
+    if _vector_operands(a, b):
+        return lambda a, b: add4(a, b)
+
+
+@overload(operator.sub)
+def _sub(a, b):
+    if _vector_operands(a, b):
+        return lambda a, b: sub4(a, b)
+
+
+@overload(operator.mul)
+def _mul(a, b):
+    if _vector_operands(a, b):
+        return lambda a, b: mul4(a, b)
+
+
+@overload(np.floor)
+def _floor(a):
+    if a == vec4:
+        return lambda a: floor4(a)
 
 if config.DISABLE_JIT:
     # NUMBA_DISABLE_JIT=1 runs the kernels as Python (debugging, coverage): numpy stand-ins
@@ -185,6 +247,12 @@ if config.DISABLE_JIT:
 
     def add4(a, b):  # noqa: F811
         return a + b
+
+    def sub4(a, b):  # noqa: F811
+        return a - b
+
+    def floor4(a):  # noqa: F811
+        return np.floor(a)
 
     def hsum4(a):  # noqa: F811
         return float((a[0] + a[1]) + (a[2] + a[3]))

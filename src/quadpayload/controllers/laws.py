@@ -174,7 +174,7 @@ def _control(t, y, model, work, u, theta_rate):
     cp = model.cp
     n = u.shape[0]
     kind = int(cp[L.CP_KIND])
-    attitude_trig(y, n, work.trig, work.trig_scratch)
+    attitude_trig(y, n, work.trig)
     if kind == L.CTRL_NONE:
         for i in range(n):
             for k in range(4):

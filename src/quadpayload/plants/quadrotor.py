@@ -11,6 +11,7 @@ import math
 
 from .. import layout as L
 from ..numerics import kernel, sincos
+from ..simd import load4, store4
 
 
 @kernel(inline="always")
@@ -38,37 +39,29 @@ def omega_r(u, qp):
             - math.sqrt(max(f3, 0.0) / b) + math.sqrt(max(f4, 0.0) / b))
 
 
-def trig_lanes(n: int) -> int:
-    """Length of the angle buffer of :func:`attitude_trig`: the 3N angles padded to a multiple
-    of 4 (one AVX2 vector of doubles), so that its loop has no scalar remainder. Measured at
-    N = 3: 17 ns per quad with 12 lanes, 21 ns with 16."""
-    return 4 * ((3 * n + 3) // 4)
+# attitude trig row of one quad (work.trig[i]): cosines in lanes 0-2, sines in lanes 4-6 (lanes
+# 3 and 7 hold the trig of xdot, a by-product of the four-lane evaluation, and are never read)
+TRIG_WIDTH = 8
+C_PHI, C_THETA, C_PSI = 0, 1, 2
+S_PHI, S_THETA, S_PSI = 4, 5, 6
 
 
 @kernel()
-def attitude_trig(y, n, trig, scratch):
-    """cos and sin of every quad's roll, pitch and yaw: ``trig[i] = (c_phi, s_phi, c_theta,
-    s_theta, c_psi, s_psi)``. Computed once per right-hand-side evaluation and shared by the
-    plant and the controller, which see the same state.
+def attitude_trig(y, n, trig):
+    """cos and sin of every quad's roll, pitch and yaw into ``trig[i]`` (layout ``C_*``,
+    ``S_*``). Computed once per right-hand-side evaluation and shared by the plant and the
+    controller, which see the same state.
 
-    The angles are gathered into ``scratch[0]`` (length :func:`trig_lanes`, padding zero) so
-    that one flat loop evaluates all sincos in SIMD lanes (``scratch[1]``, ``scratch[2]``):
-    per quad and stage, 3 scalar sincos cost as much as the rest of the rigid-body model.
+    One four-lane :func:`~quadpayload.numerics.sincos` per quad on ``(phi, theta, psi, xdot)``,
+    loaded straight from the state: 20 -> 16 ns per quad against gathering the 3N angles into a
+    padded buffer for a vectorised loop, and 3 scalar sincos per quad cost as much as the rest
+    of the rigid-body model.
     """
-    ang = scratch[0]
-    sn = scratch[1]
-    cs = scratch[2]
     for i in range(n):
-        for a in range(3):
-            ang[3 * i + a] = y[L.NX * i + L.PHI + a]
-    for k in range(ang.shape[0]):
-        s, c = sincos(ang[k])
-        sn[k] = s
-        cs[k] = c
-    for i in range(n):
-        for a in range(3):
-            trig[i, 2 * a] = cs[3 * i + a]
-            trig[i, 2 * a + 1] = sn[3 * i + a]
+        s, c = sincos(load4(y, L.NX * i + L.PHI))
+        row = trig[i]
+        store4(row, C_PHI, c)
+        store4(row, S_PHI, s)
 
 
 @kernel(inline="always")
@@ -78,7 +71,7 @@ def affine_terms(q, cs, u1, fx_ext, fy_ext, fz_ext, om, qp):
     Parameters
     ----------
     q : (12,) state of the quad (layout ``X..PSID``).
-    cs : (6,) its attitude trig from :func:`attitude_trig`.
+    cs : (8,) its attitude trig row from :func:`attitude_trig`.
     u1 : total thrust [N]; the horizontal accelerations contain it (so u1 comes first).
     fx_ext, fy_ext, fz_ext : external force on the quad, world frame [N]
         (P1: (-F_x, -F_y, +F_z) of eq. 8; P2: the cable force).
@@ -101,12 +94,12 @@ def affine_terms(q, cs, u1, fx_ext, fy_ext, fz_ext, om, qp):
     inv_ix = qp[L.QP_INV_IX]
     inv_iy = qp[L.QP_INV_IY]
     inv_iz = qp[L.QP_INV_IZ]
-    cphi = cs[0]
-    sphi = cs[1]
-    cth = cs[2]
-    sth = cs[3]
-    cpsi = cs[4]
-    spsi = cs[5]
+    cphi = cs[C_PHI]
+    sphi = cs[S_PHI]
+    cth = cs[C_THETA]
+    sth = cs[S_THETA]
+    cpsi = cs[C_PSI]
+    spsi = cs[S_PSI]
     phid = q[L.PHID]
     thd = q[L.THETAD]
     psid = q[L.PSID]
