@@ -239,6 +239,14 @@ def _log_row(t, y, sampled, u_held, model, work, log_t, log_y, log_diag, idx):
         _write_log_row(t, y, work.u, model, work, log_t, log_y, log_diag, idx)
 
 
+@kernel(inline="always")
+def _settle(y, cur, swapped):
+    """Copy the current state into the caller's y when it lives in the spare buffer."""
+    if swapped:
+        for k in range(y.shape[0]):
+            y[k] = cur[k]
+
+
 # classical RK4 tableau: stage nodes and final weights
 RK4_NODES = (0.0, 0.5, 0.5, 1.0)
 RK4_WEIGHTS = (1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0)
@@ -249,7 +257,7 @@ def integrate_rk4(y, t0, dt, step_begin, step_end, sample_every, log_every, mode
                   u_held, rate_held, stages, ytmp, log_t, log_y, log_diag, log_idx, log_final):
     """Advance ``y`` in place from step ``step_begin`` to ``step_end`` by classical RK4.
 
-    ``stages`` is a (4, ny) scratch array. ``sample_every = 0`` selects continuous control;
+    ``stages`` (4, ny) and ``ytmp`` (ny,) are scratch arrays. ``sample_every = 0`` selects continuous control;
     otherwise the controller runs at steps that are multiples of it. Logged at steps that are
     multiples of ``log_every`` (into row ``log_idx[0]``, incremented) and, with ``log_final``,
     at ``step_end`` once the run completes. Returns (status, quad, state, step) at the first
@@ -266,6 +274,11 @@ def integrate_rk4(y, t0, dt, step_begin, step_end, sample_every, log_every, mode
     sampled = sample_every > 0
     ny = y.shape[0]
     n_plant = ny - rate_held.shape[0]
+    # the state lives in ``cur``; a step writes the next state into ``spare`` and the two swap,
+    # instead of copying it back (a pass over all ny states per step); _settle puts the state
+    # into the caller's y on return
+    cur, spare = y, ytmp
+    swapped = False
     for step in range(step_begin, step_end + (1 if log_final else 0)):
         t = t0 + step * dt
         final = step == step_end  # the log-only pass at the end state
@@ -278,8 +291,8 @@ def integrate_rk4(y, t0, dt, step_begin, step_end, sample_every, log_every, mode
                 h = RK4_NODES[st] * dt
                 prev = stages[st - 1]
                 for k in range(ny):
-                    ytmp[k] = y[k] + h * prev[k]
-            ys = ytmp if st > 0 else y
+                    spare[k] = cur[k] + h * prev[k]
+            ys = spare if st > 0 else cur
             dy = stages[st]
             if not sampled or (st == 0 and (is_sample or is_log)):
                 if not sampled:
@@ -292,9 +305,11 @@ def integrate_rk4(y, t0, dt, step_begin, step_end, sample_every, log_every, mode
             else:
                 attitude_trig(ys, n, work.trig)
             if st == 0 and is_log:
-                _write_log_row(t, y, u_applied, model, work, log_t, log_y, log_diag, log_idx[0])
+                _write_log_row(t, cur, u_applied, model, work, log_t, log_y, log_diag,
+                               log_idx[0])
                 log_idx[0] += 1
                 if final:
+                    _settle(y, cur, swapped)
                     return L.ST_COMPLETED, -1, -1, step_end
             if sampled:
                 for k in range(rate_held.shape[0]):
@@ -306,16 +321,18 @@ def integrate_rk4(y, t0, dt, step_begin, step_end, sample_every, log_every, mode
         # the same vectorised pass, not in a second scan over the network weights
         probe = 0.0
         for k in range(ny):
-            v = y[k] + dt * (RK4_WEIGHTS[0] * s0[k] + RK4_WEIGHTS[1] * s1[k]
-                             + RK4_WEIGHTS[2] * s2[k] + RK4_WEIGHTS[3] * s3[k])
-            ytmp[k] = v
+            v = cur[k] + dt * (RK4_WEIGHTS[0] * s0[k] + RK4_WEIGHTS[1] * s1[k]
+                               + RK4_WEIGHTS[2] * s2[k] + RK4_WEIGHTS[3] * s3[k])
+            spare[k] = v
             probe += v * 0.0
-        if not math.isfinite(probe) or _limits_crossed(ytmp, n, has_payload):
-            status, quad, state = check_state(ytmp, n, has_payload)
+        if not math.isfinite(probe) or _limits_crossed(spare, n, has_payload):
+            status, quad, state = check_state(spare, n, has_payload)
             if status != L.ST_COMPLETED:
+                _settle(y, cur, swapped)  # the last finite state
                 return status, quad, state, step + 1
-        for k in range(ny):
-            y[k] = ytmp[k]
+        cur, spare = spare, cur
+        swapped = not swapped
+    _settle(y, cur, swapped)
     return L.ST_COMPLETED, -1, -1, step_end
 
 
