@@ -18,6 +18,16 @@ from quadpayload import formation_offsets, layout, load_scenario, simulate
 from quadpayload.assemble import assemble
 from quadpayload.engine import closed_loop_rhs, make_work, rhs_function
 from quadpayload.plants.cable import cable_forces, cable_potential_energy
+from quadpayload.plants.quadrotor import (
+    C_PHI,
+    C_PSI,
+    C_THETA,
+    S_PHI,
+    S_PSI,
+    S_THETA,
+    TRIG_WIDTH,
+    attitude_trig,
+)
 
 NX = layout.NX
 
@@ -32,9 +42,6 @@ def p1_hover_thrust(n, alpha, m=M, m_l=M_L, g=G):
 
 
 def test_attitude_trig_rows_hold_cos_and_sin_of_every_quads_angles():
-    from quadpayload.plants.quadrotor import (C_PHI, C_PSI, C_THETA, S_PHI, S_PSI, S_THETA,
-                                              TRIG_WIDTH, attitude_trig)
-
     n = 5
     rng = np.random.default_rng(11)
     y = rng.uniform(-1.5, 1.5, size=layout.NX * n)
