@@ -258,9 +258,9 @@ def integrate_rk4(y, t0, dt, step_begin, step_end, sample_every, log_every, mode
     """Advance ``y`` in place from step ``step_begin`` to ``step_end`` by classical RK4.
 
     ``stages`` (4, ny) and ``ytmp`` (ny,) are scratch arrays. ``sample_every = 0`` selects
-    continuous control; otherwise the controller runs at steps that are multiples of it. Logged at steps that are
-    multiples of ``log_every`` (into row ``log_idx[0]``, incremented) and, with ``log_final``,
-    at ``step_end`` once the run completes. Returns (status, quad, state, step) at the first
+    continuous control; otherwise the controller runs at steps that are multiples of it.
+    Logged at steps that are multiples of ``log_every`` (into row ``log_idx[0]``, incremented)
+    and, with ``log_final``, at ``step_end`` once the run completes. Returns (status, quad, state, step) at the first
     divergence, or (ST_COMPLETED, -1, -1, step_end). The chunked interface lets Python show
     progress between calls.
 
