@@ -259,10 +259,10 @@ def integrate_rk4(y, t0, dt, step_begin, step_end, sample_every, log_every, mode
 
     ``stages`` (4, ny) and ``ytmp`` (ny,) are scratch arrays. ``sample_every = 0`` selects
     continuous control; otherwise the controller runs at steps that are multiples of it.
-    Logged at steps that are multiples of ``log_every`` (into row ``log_idx[0]``, incremented)
-    and, with ``log_final``, at ``step_end`` once the run completes. Returns (status, quad, state, step) at the first
-    divergence, or (ST_COMPLETED, -1, -1, step_end). The chunked interface lets Python show
-    progress between calls.
+    Logged at steps that are multiples of ``log_every`` (into row ``log_idx[0]``,
+    incremented) and, with ``log_final``, at ``step_end`` once the run completes. Returns
+    (status, quad, state, step) at the first divergence, or (ST_COMPLETED, -1, -1, step_end).
+    The chunked interface lets Python show progress between calls.
 
     The controller has one call site, inlined (a call would copy the Model and Work bundles in
     every stage, and each inlined copy costs seconds of compilation): every stage in
