@@ -6,7 +6,8 @@ runs whose arrays have the same shapes, stacks their parameter rows and initial 
 builds its own :class:`layout.Model` and :class:`layout.Work` from its rows of the stacked arrays
 and calls :func:`quadpayload.engine.integrate_rk4`, the same compiled function that
 ``quadpayload run`` calls, so one run of a batch and one :func:`quadpayload.simulate` of the same
-scenario give the same logs bit for bit (tested). Logs are kept at each scenario's
+scenario give the same logs to rounding (tested at 1e-12; usually bit for bit, but the batch
+links its own copy of the kernel, which LLVM optimises separately). Logs are kept at each scenario's
 ``sim.log_interval`` (sweeps default to 0.1 s), so memory stays bounded; per-run metrics come from
 the usual :class:`~quadpayload.results.Result` path.
 
