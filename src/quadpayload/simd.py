@@ -117,72 +117,46 @@ def zeros4(typingctx):
     return vec4(), codegen
 
 
-@intrinsic
-def fma4(typingctx, a, b, c):
-    """``a * b + c`` lane-wise with one rounding (llvm.fma); a number broadcasts."""
-    for t in (a, b, c):
-        _check_operand(t)
-
-    def codegen(context, builder, sig, args):
-        x, y, z = _operands(context, builder, sig, args)
-        fma = cgutils.get_or_insert_function(builder.module, ir.FunctionType(_V4, [_V4] * 3),
-                                             "llvm.fma.v4f64")
-        return builder.call(fma, [x, y, z])
-
-    return vec4(a, b, c), codegen
+def _llvm_call(builder, name, args):
+    """Call the LLVM vector intrinsic ``name`` (e.g. ``llvm.fma.v4f64``) on Vec4 arguments."""
+    fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(_V4, [_V4] * len(args)),
+                                        name)
+    return builder.call(fn, args)
 
 
-@intrinsic
-def mul4(typingctx, a, b):
-    """``a * b`` lane-wise; a number broadcasts."""
-    for t in (a, b):
-        _check_operand(t)
+def _lanewise(name, doc, arity, emit):
+    """A lane-wise intrinsic of ``arity`` operands, each a Vec4 or a number (broadcast)."""
+    if arity == 1:
+        def definition(typingctx, a):
+            return _typed(a)
+    elif arity == 2:
+        def definition(typingctx, a, b):
+            return _typed(a, b)
+    else:
+        def definition(typingctx, a, b, c):
+            return _typed(a, b, c)
 
-    def codegen(context, builder, sig, args):
-        x, y = _operands(context, builder, sig, args)
-        return builder.fmul(x, y)
+    def _typed(*operands):
+        for t in operands:
+            _check_operand(t)
 
-    return vec4(a, b), codegen
+        def codegen(context, builder, sig, args):
+            return emit(builder, *_operands(context, builder, sig, args))
 
+        return vec4(*operands), codegen
 
-@intrinsic
-def add4(typingctx, a, b):
-    """``a + b`` lane-wise; a number broadcasts."""
-    for t in (a, b):
-        _check_operand(t)
-
-    def codegen(context, builder, sig, args):
-        x, y = _operands(context, builder, sig, args)
-        return builder.fadd(x, y)
-
-    return vec4(a, b), codegen
-
-
-@intrinsic
-def sub4(typingctx, a, b):
-    """``a - b`` lane-wise; a number broadcasts."""
-    for t in (a, b):
-        _check_operand(t)
-
-    def codegen(context, builder, sig, args):
-        x, y = _operands(context, builder, sig, args)
-        return builder.fsub(x, y)
-
-    return vec4(a, b), codegen
+    definition.__name__ = definition.__qualname__ = name
+    definition.__doc__ = doc
+    return intrinsic(definition)
 
 
-@intrinsic
-def floor4(typingctx, a):
-    """``floor(a)`` lane-wise (llvm.floor: one ``vroundpd``)."""
-    if a != vec4:
-        raise TypingError(f"floor4 takes a Vec4, got {a}")
-
-    def codegen(context, builder, sig, args):
-        floor = cgutils.get_or_insert_function(builder.module, ir.FunctionType(_V4, [_V4]),
-                                               "llvm.floor.v4f64")
-        return builder.call(floor, [args[0]])
-
-    return vec4(a), codegen
+fma4 = _lanewise("fma4", "``a * b + c`` lane-wise with one rounding (llvm.fma).", 3,
+                 lambda b, x, y, z: _llvm_call(b, "llvm.fma.v4f64", [x, y, z]))
+mul4 = _lanewise("mul4", "``a * b`` lane-wise.", 2, lambda b, x, y: b.fmul(x, y))
+add4 = _lanewise("add4", "``a + b`` lane-wise.", 2, lambda b, x, y: b.fadd(x, y))
+sub4 = _lanewise("sub4", "``a - b`` lane-wise.", 2, lambda b, x, y: b.fsub(x, y))
+floor4 = _lanewise("floor4", "``floor(a)`` lane-wise (one ``vroundpd``).", 1,
+                   lambda b, x: _llvm_call(b, "llvm.floor.v4f64", [x]))
 
 
 @intrinsic

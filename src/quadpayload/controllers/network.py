@@ -91,6 +91,15 @@ def activate(z):
         z[j] = tanh(z[j])
 
 
+@kernel(inline="always")
+def _output_block(theta, w_at, rate, r_at, sg, drive, leak, acc):
+    """Four hidden units of one output: the weight rates ``drive sigma + leak w`` stored, the
+    dot-product accumulator ``acc + w sigma`` returned."""
+    w = load4(theta, w_at)
+    store4(rate, r_at, fma4(w, leak, mul4(sg, drive)))
+    return fma4(w, sg, acc)
+
+
 @kernel()
 def outputs_and_rates(theta, off, sigma, s, cp, f_hat, rate, rate_off):
     """Network outputs (eq. 24) and weight rates (eq. 27 with R14) of one quad, in one pass.
@@ -120,24 +129,12 @@ def outputs_and_rates(theta, off, sigma, s, cp, f_hat, rate, rate_off):
         sg = load4(sigma, jb)
         w_at = off + jb
         r_at = rate_off + jb
-        w = load4(theta, w_at)
-        a0 = fma4(w, sg, a0)
-        store4(rate, r_at, fma4(w, leak, mul4(sg, d0)))
-        w = load4(theta, w_at + h)
-        a1 = fma4(w, sg, a1)
-        store4(rate, r_at + h, fma4(w, leak, mul4(sg, d1)))
-        w = load4(theta, w_at + 2 * h)
-        a2 = fma4(w, sg, a2)
-        store4(rate, r_at + 2 * h, fma4(w, leak, mul4(sg, d2)))
-        w = load4(theta, w_at + 3 * h)
-        a3 = fma4(w, sg, a3)
-        store4(rate, r_at + 3 * h, fma4(w, leak, mul4(sg, d3)))
-        w = load4(theta, w_at + 4 * h)
-        a4 = fma4(w, sg, a4)
-        store4(rate, r_at + 4 * h, fma4(w, leak, mul4(sg, d4)))
-        w = load4(theta, w_at + 5 * h)
-        a5 = fma4(w, sg, a5)
-        store4(rate, r_at + 5 * h, fma4(w, leak, mul4(sg, d5)))
+        a0 = _output_block(theta, w_at, rate, r_at, sg, d0, leak, a0)
+        a1 = _output_block(theta, w_at + h, rate, r_at + h, sg, d1, leak, a1)
+        a2 = _output_block(theta, w_at + 2 * h, rate, r_at + 2 * h, sg, d2, leak, a2)
+        a3 = _output_block(theta, w_at + 3 * h, rate, r_at + 3 * h, sg, d3, leak, a3)
+        a4 = _output_block(theta, w_at + 4 * h, rate, r_at + 4 * h, sg, d4, leak, a4)
+        a5 = _output_block(theta, w_at + 5 * h, rate, r_at + 5 * h, sg, d5, leak, a5)
     f_hat[0] = hsum4(a0)
     f_hat[1] = hsum4(a1)
     f_hat[2] = hsum4(a2)
