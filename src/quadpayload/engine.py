@@ -87,6 +87,7 @@ def rhs_function(model: L.Model, work: L.Work, n_theta: int):
     rate_held = np.zeros(n_theta)
 
     def f(t, y):
+        y = np.ascontiguousarray(y, dtype=np.float64)  # the kernels take contiguous states
         dy = np.empty_like(y)
         closed_loop_rhs(t, y, model, work, u_held, rate_held, False, dy)
         return dy

@@ -53,9 +53,9 @@ def attitude_trig(y, n, trig):
     controller, which see the same state.
 
     One four-lane :func:`~quadpayload.numerics.sincos` per quad on ``(phi, theta, psi, xdot)``,
-    loaded straight from the state: 20 -> 16 ns per quad against gathering the 3N angles into a
-    padded buffer for a vectorised loop, and 3 scalar sincos per quad cost as much as the rest
-    of the rigid-body model.
+    loaded straight from the state (the y slice must be contiguous). Three scalar sincos per
+    quad would cost as much as the rest of the rigid-body model; gathering the 3N angles into a
+    padded buffer for one vectorised loop took 20 ns per quad, this takes 16.
     """
     for i in range(n):
         s, c = sincos(load4(y, L.NX * i + L.PHI))
