@@ -39,7 +39,7 @@ def tanh(x):
     nearly equal numbers; then ``tanh|x| = w / (w + 2)``. The truncation error is below 3e-17
     relative for |x| <= 2. It grows with |x|, but there tanh is insensitive to w (relative
     sensitivity 2 / (w + 2)), so the relative error of the result stays below 1e-15 everywhere
-    (9e-16 measured against numpy on [0, 20]; tested at 1e-14). |x| is clipped at 20, where
+    (9e-16 measured against numpy on [0, 20]; tested at 2e-15). |x| is clipped at 20, where
     tanh = 1 to 1e-17. Twenty dependent operations and a division: degree 12 and seven
     squarings, as before, were as accurate and 20 % slower in the activation loop.
     """

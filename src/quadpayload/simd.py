@@ -172,7 +172,6 @@ def hsum4(typingctx, a):
     return types.float64(a), codegen
 
 
-
 def _vector_operands(*ts):
     return any(t == vec4 for t in ts) and all(t == vec4 or isinstance(t, types.Number)
                                               for t in ts)
@@ -200,6 +199,7 @@ def _mul(a, b):
 def _floor(a):
     if a == vec4:
         return lambda a: floor4(a)
+
 
 if config.DISABLE_JIT:
     # NUMBA_DISABLE_JIT=1 runs the kernels as Python (debugging, coverage): numpy stand-ins

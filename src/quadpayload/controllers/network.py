@@ -141,9 +141,9 @@ def outputs_and_rates(theta, off, sigma, s, cp, f_hat, rate, rate_off):
     f_hat[3] = hsum4(a3)
     f_hat[4] = hsum4(a4)
     f_hat[5] = hsum4(a5)
+    drives = (d0, d1, d2, d3, d4, d5)
     for j in range(h - h % 4, h):
         for k in range(L.N_OUT):
-            drive = g * cp[OUTPUT_COEFF[k]] * s[OUTPUT_SURFACE[k]]
             w_kj = theta[off + k * h + j]
             f_hat[k] += w_kj * sigma[j]
-            rate[rate_off + k * h + j] = drive * sigma[j] + leak * w_kj
+            rate[rate_off + k * h + j] = drives[k] * sigma[j] + leak * w_kj
