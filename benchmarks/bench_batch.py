@@ -7,8 +7,8 @@ Usage::
 
 For ``paper-smc-unknown`` and ``paper-nsmc`` (3 quads, dt = 1 ms, continuous control, logs every
 0.1 s) shortened to ``--t-final`` seconds: batches of 1, 100 and 1000 copies whose payload masses
-differ (so the runs are not identical), on 1 and 2 numba threads. Timed: the compiled batch
-kernel alone (:func:`quadpayload.batch.batch_rk4`, arrays already stacked), best of a few
+differ (so the runs are not identical), on 1 and 2 threads. Timed: :func:`quadpayload.batch.
+simulate_batch` (assembly, the compiled integrator on a thread pool, results), best of a few
 repeats for small batches, with the CPU seconds the process got per wall second
 (``cpu``: about the thread count on an idle machine); compilation is excluded (one warm-up
 call per thread count). The thread counts alternate for ``--rounds`` rounds and each keeps its
@@ -29,8 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from quadpayload.assemble import assemble
-from quadpayload.batch import batch_rk4, n_log_rows, set_threads, simulate_batch, stack_group
+from quadpayload.batch import simulate_batch
 from quadpayload.scenario import load_scenario
 from quadpayload.sweep import metric_row
 
@@ -44,20 +43,16 @@ def scenarios(sid: str, n_runs: int, t_final: float):
 
 
 def time_kernel(scns, threads: int, repeats: int) -> tuple[float, float]:
-    """Best wall time of the kernel, and the CPU seconds the process got per wall second in
+    """Best wall time of the batch, and the CPU seconds the process got per wall second in
     that call (about ``threads`` on an idle machine; less when other jobs hold the cores)."""
-    set_threads(threads)
-    items = [(i, s, assemble(s)) for i, s in enumerate(scns)]
-    n_log = n_log_rows(scns[0])
     best, cpu_share = np.inf, 0.0
     for _ in range(repeats):
-        args = stack_group(items, n_log)
         t0, c0 = time.perf_counter(), time.process_time()
-        batch_rk4(*args)
+        results = simulate_batch(scns, threads=threads)
         wall, cpu = time.perf_counter() - t0, time.process_time() - c0
         if wall < best:
             best, cpu_share = wall, cpu / wall
-        assert (args[15][:, 0] == 0).all(), "a benchmark run diverged"
+        assert all(r.completed for r in results), "a benchmark run diverged"
     return best, cpu_share
 
 

@@ -7,14 +7,14 @@ import pytest
 
 from quadpayload import layout as L
 from quadpayload import load_scenario, simulate
-from quadpayload.assemble import assemble, surface_coefficients
+from quadpayload.assemble import assemble
 from quadpayload.controllers.network import (
-    OUTPUT_COEFF,
-    OUTPUT_SURFACE,
+    N_IN,
+    N_OUT,
     hidden_preactivation,
     outputs_and_rates,
 )
-from quadpayload.controllers.surfaces import coupled_surface_gains
+from quadpayload.controllers.surfaces import coupled_surface_gains, surface_coefficients
 
 
 def run(sid, **over):
@@ -100,40 +100,39 @@ def test_u4_at_t0_matches_the_paper_magnitudes():
 @pytest.mark.parametrize("h", [20, 3, 7, 22])  # the default, and vector tails of 3, 3, 2
 def test_adaptation_rate_is_the_r14_formula(h):
     # hand-made inputs: d theta_k/dt = gamma (-a_k s_c(k) sigma - k_n theta_k)
-    a = assemble(load_scenario("paper-nsmc", {"controller.gamma": 2.5, "controller.k_n": 0.3}))
-    cp = a.model.cp
+    g = surface_coefficients(load_scenario("paper-nsmc"))
+    coeff = [g["a11"], g["a21"], g["a23"], g["a31"], g["a33"], g["a41"]]
+    surface = [0, 1, 1, 2, 2, 3]   # outputs train on the surface that contains them (R12)
     rng = np.random.default_rng(7)
-    theta = rng.normal(size=L.N_OUT * h)
+    theta = rng.normal(size=N_OUT * h)
     sigma = np.tanh(rng.normal(size=h))
     s = np.array([0.4, -1.3, 2.2, -0.7])
-    out = np.zeros(L.N_OUT * h)
-    f_hat = np.zeros(L.N_OUT)
-    outputs_and_rates(theta, 0, sigma, s, cp, f_hat, out, 0)
+    out = np.zeros(N_OUT * h)
+    f_hat = np.zeros(N_OUT)
+    outputs_and_rates(theta, 0, sigma, s, (2.5, 0.3, -1.0, *coeff), f_hat, out, 0)
     # eq. 24: f_hat_k = theta_k^T sigma
-    np.testing.assert_allclose(f_hat, theta.reshape(L.N_OUT, h) @ sigma, rtol=1e-13)
-    coeff = [cp[c] for c in OUTPUT_COEFF]
+    np.testing.assert_allclose(f_hat, theta.reshape(N_OUT, h) @ sigma, rtol=1e-13)
     expected = np.concatenate([
-        2.5 * (-coeff[k] * s[OUTPUT_SURFACE[k]] * sigma - 0.3 * theta[k * h:(k + 1) * h])
-        for k in range(L.N_OUT)])
+        2.5 * (-coeff[k] * s[surface[k]] * sigma - 0.3 * theta[k * h:(k + 1) * h])
+        for k in range(N_OUT)])
     np.testing.assert_allclose(out, expected, rtol=1e-13)
-    # outputs train on the surface that contains them: f1 s1, f2 f3 s2, f4 f5 s3, f6 s4
-    assert list(OUTPUT_SURFACE) == [0, 1, 1, 2, 2, 3]
-    # the printed sign is the same law with +
-    cp_printed = assemble(load_scenario("paper-nsmc", {"controller.adaptation_sign": "paper",
-                                                       "controller.gamma": 2.5,
-                                                       "controller.k_n": 0.3})).model.cp
+    # the printed sign (R14) is the same law with +
     out_p = np.zeros_like(out)
-    outputs_and_rates(theta, 0, sigma, s, cp_printed, f_hat, out_p, 0)
+    outputs_and_rates(theta, 0, sigma, s, (2.5, 0.3, 1.0, *coeff), f_hat, out_p, 0)
     np.testing.assert_allclose(out_p + 0.3 * 2.5 * theta, -(out + 0.3 * 2.5 * theta),
                                rtol=1e-12)
+    # the controller builds the tuple from the scenario: gamma, k_n and the R14 sign
+    p = assemble(load_scenario("paper-nsmc", {"controller.gamma": 2.5, "controller.k_n": 0.3,
+                                              "controller.adaptation_sign": "paper"})).loop
+    assert (p.controller.gamma, p.controller.k_n, p.controller.adapt_sign) == (2.5, 0.3, 1.0)
 
 
 @pytest.mark.parametrize("h", [20, 1, 6, 23])
 def test_hidden_layer_is_h_transpose_varpi(h):
     # eq. 23 before the activation, against numpy, for the default h and vector tails
     rng = np.random.default_rng(h)
-    H = rng.uniform(-1.0, 1.0, size=(L.N_IN, h))
-    varpi = rng.normal(size=L.N_IN)
+    H = rng.uniform(-1.0, 1.0, size=(N_IN, h))
+    varpi = rng.normal(size=N_IN)
     out = np.full(h, np.nan)
     hidden_preactivation(H, varpi, out)
     np.testing.assert_allclose(out, H.T @ varpi, rtol=1e-13, atol=1e-14)
@@ -143,7 +142,7 @@ def test_nsmc_weights_respect_identifiability():
     # SPEC R12: f4, f5 share regressor and surface, so theta_4 = (a31/a33) theta_5 (and f2, f3)
     r = run("paper-nsmc", **{"sim.t_final": 3.0})
     g = surface_coefficients(r.scenario)
-    th = r.theta_final.reshape(3, L.N_OUT, -1)
+    th = r.theta_final.reshape(3, N_OUT, -1)
     assert np.abs(th).max() > 1e-3
     np.testing.assert_allclose(th[:, 3], g["a31"] / g["a33"] * th[:, 4], atol=1e-12)
     np.testing.assert_allclose(th[:, 1], g["a21"] / g["a23"] * th[:, 2], atol=1e-12)

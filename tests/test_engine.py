@@ -14,6 +14,7 @@ import pytest
 
 from quadpayload import layout, load_scenario, simulate
 from quadpayload.assemble import assemble
+from quadpayload.controllers.network import N_IN
 
 NX = layout.NX
 
@@ -146,12 +147,12 @@ def test_same_seed_same_arrays_different_seed_different_arrays():
     assert np.abs(r1.states - r3.states).max() > 1e-3
     assert np.abs(r1.theta_final - r3.theta_final).max() > 1e-3
     # the hidden weights themselves
-    h0 = assemble(load_scenario("paper-nsmc")).model.H
-    h1 = assemble(load_scenario("paper-nsmc", {"sim.seed": 1})).model.H
-    assert h0.shape == (3, layout.N_IN, 20)
+    h0 = assemble(load_scenario("paper-nsmc")).loop.controller.H
+    h1 = assemble(load_scenario("paper-nsmc", {"sim.seed": 1})).loop.controller.H
+    assert h0.shape == (3, N_IN, 20)
     assert not np.array_equal(h0, h1)
     assert np.abs(h0).max() <= 1.0 and np.abs(h1).max() <= 1.0
-    assert np.array_equal(h0, assemble(load_scenario("paper-nsmc")).model.H)
+    assert np.array_equal(h0, assemble(load_scenario("paper-nsmc")).loop.controller.H)
 
 
 def test_seed_does_not_matter_without_a_network():

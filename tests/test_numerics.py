@@ -7,7 +7,6 @@ import math
 import numpy as np
 import pytest
 
-from quadpayload import layout as L
 from quadpayload import load_scenario, simulate
 from quadpayload.assemble import assemble
 from quadpayload.numerics import sincos, solve_in_place, switching, tanh
@@ -57,8 +56,8 @@ def test_dense_solver_matches_numpy():
 
 
 def test_rotor_forces_invert_eq2():
-    qp = assemble(load_scenario("paper-smc-known")).model.qp
-    b, d = qp[L.QP_B], qp[L.QP_D]
+    qp = assemble(load_scenario("paper-smc-known")).loop.plant.quad
+    b, d = qp.b, qp.d
     f = np.array([2.0, 3.5, 1.25, 4.0])
     # eq. 2
     u = np.array([f.sum(), f[3] - f[1], f[2] - f[0], d * (-f[0] + f[1] - f[2] + f[3]) / b])
@@ -69,8 +68,8 @@ def test_omega_r_modes():
     # R3: zero by default; otherwise -w1 + w2 - w3 + w4 with w_k = sqrt(F_k / b)
     f = np.array([2.0, 3.5, 1.25, 4.0])
     for mode, expected in (("zero", 0.0), ("rotors", None)):
-        qp = assemble(load_scenario("paper-smc-known", {"plant.omega_r": mode})).model.qp
-        b, d = qp[L.QP_B], qp[L.QP_D]
+        qp = assemble(load_scenario("paper-smc-known", {"plant.omega_r": mode})).loop.plant.quad
+        b, d = qp.b, qp.d
         u = np.array([f.sum(), f[3] - f[1], f[2] - f[0], d * (-f[0] + f[1] - f[2] + f[3]) / b])
         if expected is None:
             w = np.sqrt(f / b)

@@ -16,7 +16,7 @@ from scipy.integrate import solve_ivp
 import quadpayload.simulation as simulation_module
 from quadpayload import formation_offsets, layout, load_scenario, simulate
 from quadpayload.assemble import assemble
-from quadpayload.engine import closed_loop_rhs, make_work, rhs_function
+from quadpayload.engine import closed_loop_rhs, rhs_function
 from quadpayload.plants.cable import cable_forces, cable_potential_energy
 from quadpayload.plants.quadrotor import (
     C_PHI,
@@ -74,10 +74,10 @@ def _p1_at_rest(n, alpha, z=8.0):
 def _p1_derivative(a, y, u):
     """dy/dt of the P1 plant under held inputs u (N, 4): the engine's own rhs in sampled mode
     (inputs held, SPEC §8), so no controller runs."""
-    work = make_work(a.n, a.hidden_units, a.n_theta)
+    work = a.make_work()
+    work.u_held[:] = u
     dy = np.zeros_like(y)
-    closed_loop_rhs(0.0, y, a.model, work, np.ascontiguousarray(u, dtype=float),
-                    np.zeros(a.n_theta), True, dy)
+    closed_loop_rhs(0.0, y, a.loop, work, a.sizes, True, dy)
     return dy
 
 
@@ -121,7 +121,7 @@ def test_p1_zero_input_through_public_rhs():
     # so z'' = -g - m_L g / m for every quad, and nothing else moves
     s = load_scenario("paper-smc-known", {"controller.kind": "none"})
     a = assemble(s)
-    f = rhs_function(a.model, make_work(a.n, a.hidden_units, a.n_theta), a.n_theta)
+    f = rhs_function(a.loop, a.make_work(), a.sizes)
     dy = f(0.0, a.y0.copy()).reshape(3, NX)
     np.testing.assert_allclose(dy[:, layout.ZD], -G - M_L * G / M, rtol=1e-14)
     np.testing.assert_allclose(np.delete(dy, layout.ZD, axis=1), 0.0, atol=0)
@@ -218,7 +218,7 @@ def _energy_run(monkeypatch, dt):
     r = simulate(scn)
     monkeypatch.setattr(simulation_module, "assemble", real_assemble)
     assert r.completed, r.message
-    sy = real_assemble(scn).model.sy
+    sy = real_assemble(scn).loop.plant.cable
     return scn, r, _total_energy(scn, r.states, sy)
 
 
@@ -264,7 +264,7 @@ def _pinned_equilibrium(alpha=ALPHA, n=3, damping=20.0):
                                           "formation.alpha": alpha, "cable.damping": damping,
                                           "initial.quad_positions": None})
     a = assemble(s)
-    sy = a.model.sy
+    sy = a.loop.plant.cable
     _, offsets = formation_offsets(n, s.cable.length, alpha, s.formation.beta_leader)
     y = np.zeros(a.y0.size)
     for i in range(n):
@@ -320,7 +320,7 @@ def test_p2_cable_is_tension_only():
     # SPEC §4: T = max(0, k_c (d - L) + c_c d') for d > L, else 0
     s = load_scenario("cable-smc-known", {"ground.enabled": False})
     a = assemble(s)
-    sy = a.model.sy
+    sy = a.loop.plant.cable
     y = np.zeros(a.y0.size)
     y[0:3] = [0.0, 0.0, 10.0]
     y[NX * 1: NX * 1 + 3] = [3.0, 0.0, 10.0]

@@ -310,3 +310,45 @@ def test_a_failing_run_is_reported_with_status_error(tmp_path, monkeypatch):
     assert all(r[1].startswith("error: RuntimeError: kernel exploded") for r in summary)
     _, claims = _table(md, "## Claims of the paper")
     assert len(claims) == 5 and {r[3] for r in claims} == {"not evaluated"}
+
+
+# --- the numbers of the study against a stored reference ------------------------------------
+
+REFERENCE = Path(__file__).parent / "data"
+NOT_COMPARED = {"wall_time_s"}   # machine-dependent
+
+
+def _same_table(got: list[dict[str, str]], ref: list[dict[str, str]]) -> None:
+    """Same columns and rows; numbers equal to the precision summary.csv prints them (6
+    significant digits, so a relative 1e-5), text equal."""
+    assert [list(r) for r in got] == [list(r) for r in ref]
+    for g, r in zip(got, ref, strict=True):
+        for key in r:
+            if key in NOT_COMPARED:
+                continue
+            try:
+                a, b = float(g[key]), float(r[key])
+            except ValueError:
+                assert g[key] == r[key], (r["run"], key)
+                continue
+            assert a == pytest.approx(b, rel=1e-5, abs=1e-12), (r["run"], key, a, b)
+
+
+def test_summary_matches_the_stored_reference(study):
+    # tests/data/reproduce-reduced-summary.csv: this module's reduced study, written by
+    # `quadpayload reproduce --out DIR --t-final 1.5 --literal --only <RUNS> --jobs 1 --quiet`
+    out, code, _ = study
+    with (REFERENCE / "reproduce-reduced-summary.csv").open() as fh:
+        ref = list(csv.DictReader(fh))
+    _same_table(_summary(out), ref)
+
+
+@pytest.mark.slow
+def test_full_study_matches_the_stored_reference(tmp_path):
+    # tests/data/reproduce-summary.csv: `quadpayload reproduce --out DIR --jobs 1 --quiet`
+    out = tmp_path / "full"
+    with contextlib.redirect_stdout(io.StringIO()):
+        assert cli.main(["reproduce", "--out", str(out), "--jobs", "2", "--quiet"]) == 0
+    with (REFERENCE / "reproduce-summary.csv").open() as fh:
+        ref = list(csv.DictReader(fh))
+    _same_table(_summary(out), ref)

@@ -195,7 +195,7 @@ BAD = [
     ({"vary": {"payload.mass": [0.5, -1.0]}}, "payload.mass: Input should be greater than 0"),
     ({"runz": 3}, "runz: unknown key"),
     ({"runs": 0}, "runs: Input should be greater than or equal to 1"),
-    ({"controllers": ["smc", "nsmc"]}, "controllers.0: Input should be 'smc_known'"),
+    ({"controllers": ["smc", "nsmc"]}, "controllers: 'smc' is not a registered controller"),
     ({"controllers": ["nsmc", "nsmc"]}, "controllers must be distinct"),
     ({"vary": {"controller.kind": ["nsmc"]}, "controllers": ["nsmc"]},
      "controller.kind is set by 'controllers'"),

@@ -9,11 +9,44 @@ Quick use::
     result.save("out/paper-nsmc")
 """
 
-from .config import Scenario
-from .formation import formation_offsets, formation_positions
-from .results import Result, load_result
-from .scenario import ScenarioError, load_scenario, scenario_yaml, shipped_ids
-from .simulation import simulate
+from importlib import import_module as _import_module
 
-__all__ = ["Result", "Scenario", "ScenarioError", "formation_offsets", "formation_positions",
-           "load_result", "load_scenario", "scenario_yaml", "shipped_ids", "simulate"]
+# The public names, each as "submodule:attribute". They are imported on first use (PEP 562), so
+# that ``import quadpayload`` (and with it the command line's ``--help``) does not pay for numba,
+# scipy, xarray or pydantic. To export a name, add one line here.
+_LAZY: dict[str, str] = {
+    "Result": "results:Result",
+    "Scenario": "config:Scenario",
+    "ScenarioError": "scenario:ScenarioError",
+    "check_controller": "check:check_controller",
+    "check_plant": "check:check_plant",
+    "formation_offsets": "formation:formation_offsets",
+    "formation_positions": "formation:formation_positions",
+    "load_result": "results:load_result",
+    "load_scenario": "scenario:load_scenario",
+    "register": "stages:register",
+    "scenario_yaml": "scenario:scenario_yaml",
+    "shipped_ids": "scenario:shipped_ids",
+    "simulate": "simulation:simulate",
+    "simulate_batch": "batch:simulate_batch",
+}
+
+__all__ = sorted(_LAZY)
+
+
+def __getattr__(name: str):
+    try:
+        module, _, attr = _LAZY[name].partition(":")
+    except KeyError:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}") from None
+    try:
+        imported = _import_module(f"{__name__}.{module}")
+    except AttributeError as exc:  # a bug inside that module, not a missing name here: say so
+        raise ImportError(f"importing {__name__}.{module} (for {name!r}) failed: {exc}") from exc
+    value = getattr(imported, attr)
+    globals()[name] = value  # later look-ups skip __getattr__
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))

@@ -32,7 +32,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any, NoReturn
 
-from .scenario import ScenarioError, load_scenario, parse_overrides, scenario_yaml, shipped_ids
+# Nothing heavy at module level: building the parser (``--help``) must stay fast, so every
+# command imports what it needs (pydantic, numba, xarray, matplotlib, ...) in its ``_cmd_*``.
 
 PROG = "quadpayload"
 EXIT_OK, EXIT_DIVERGED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
@@ -48,6 +49,32 @@ class _Parser(argparse.ArgumentParser):
 
     def error(self, message: str) -> NoReturn:
         raise CliError(f"{message} (see '{self.prog} --help')")
+
+
+class _VersionAction(argparse.Action):
+    """``--version``: looks the version up only when asked (``importlib.metadata`` is slow)."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS,
+                 help="show program's version number and exit"):
+        super().__init__(option_strings=option_strings, dest=dest, default=default, nargs=0,
+                         help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None) -> NoReturn:
+        from importlib.metadata import PackageNotFoundError, version
+
+        try:
+            number = version("quadpayload")
+        except PackageNotFoundError:  # running from a source tree
+            number = "0+unknown"
+        parser._print_message(f"{parser.prog} {number}\n", sys.stdout)
+        parser.exit()
+
+
+def _usage_errors() -> tuple[type[Exception], ...]:
+    """The exceptions :func:`main` reports as bad input. A :class:`~quadpayload.ScenarioError`
+    can only have been raised once :mod:`quadpayload.scenario` (pydantic) was imported."""
+    scenario = sys.modules.get(f"{__package__}.scenario")
+    return (CliError,) if scenario is None else (scenario.ScenarioError, CliError)
 
 
 def one_line(message: str) -> str:
@@ -73,6 +100,8 @@ def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
 
 def scenario_from_args(args: argparse.Namespace):
     """The validated scenario named by :func:`add_scenario_arguments`' arguments."""
+    from .scenario import load_scenario, parse_overrides
+
     return load_scenario(args.scenario, parse_overrides(args.overrides))
 
 
@@ -138,6 +167,8 @@ def _add_scenarios(commands) -> None:
 
 
 def _cmd_scenarios(args: argparse.Namespace) -> int:
+    from .scenario import load_scenario, shipped_ids
+
     ids = shipped_ids()
     width = max(map(len, ids), default=0)
     for sid in ids:
@@ -156,6 +187,8 @@ def _add_show(commands) -> None:
 
 
 def _cmd_show(args: argparse.Namespace) -> int:
+    from .scenario import scenario_yaml
+
     print(scenario_yaml(scenario_from_args(args)), end="")
     return EXIT_OK
 
@@ -175,11 +208,9 @@ def register_command(adder: Callable[[Any], None]) -> Callable[[Any], None]:
 
 def build_parser() -> argparse.ArgumentParser:
     """The ``quadpayload`` parser with every registered command."""
-    from .results import package_version
-
     parser = _Parser(prog=PROG, description="N quadrotors carrying a suspended payload: "
                                             "simulate the paper's controllers and a cable plant.")
-    parser.add_argument("--version", action="version", version=f"%(prog)s {package_version()}")
+    parser.add_argument("--version", action=_VersionAction)
     commands = parser.add_subparsers(title="commands", dest="command", metavar="COMMAND",
                                      parser_class=_Parser)
     for adder in _COMMANDS:
@@ -200,7 +231,7 @@ def main(argv: list[str] | None = None) -> int:
             raise CliError(f"choose a command: {', '.join(_command_names(parser))} "
                            f"(see '{PROG} --help')")
         return int(func(args))
-    except (ScenarioError, CliError) as exc:
+    except _usage_errors() as exc:  # evaluated only once something was raised
         print(error_line(str(exc)), file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:

@@ -12,9 +12,11 @@ from typing import Annotated, Literal, Union
 
 from pydantic import (
     BaseModel,
+    BeforeValidator,
     ConfigDict,
     Discriminator,
     Field,
+    SerializeAsAny,
     Tag,
     field_validator,
     model_validator,
@@ -153,76 +155,129 @@ Leader = Annotated[Union[Annotated[RampLeader, Tag("ramp")], Annotated[HoverLead
                    Discriminator(_leader_kind)]
 
 
+def _registered(stage: str, kind: str) -> str:
+    from .stages import kinds
+
+    known = kinds(stage)
+    if kind not in known:
+        raise ValueError(f"{kind!r} is not a registered {stage} part; allowed: "
+                         f"{', '.join(repr(k) for k in known)}")
+    return kind
+
+
 class PlantConfig(Section):
-    model: Literal["paper", "cable"] = Field(
+    model: str = Field(
         "paper", description="paper: P1, eq. 8; cable: P2, the physical cable plant")
     y_sign: Literal["rotation", "paper"] = Field(
         "rotation", description="R2: s_y = -1 (ZYX rotation) or +1 (printed)")
     omega_r: Literal["zero", "rotors"] = Field("zero", description="R3")
     force_mapping: Literal["channel", "literal"] = Field("channel", description="R5 (P1)")
 
-
-EtaLike = PositiveFloat | tuple[PositiveFloat, PositiveFloat, PositiveFloat, PositiveFloat]
-EpsLike = NonNegFloat | tuple[NonNegFloat, NonNegFloat, NonNegFloat, NonNegFloat]
-GAIN_PROFILES = {"default": 5.0, "paper-magnitudes": 50.0}
-
-
-class InputScale(Section):
-    """Scales that bring the network inputs to O(1) (R12)."""
-
-    position: PositiveFloat = Field(5.0, description="[m]")
-    velocity: PositiveFloat = Field(2.0, description="[m/s]")
-    angle: PositiveFloat = Field(0.5, description="[rad]")
-    rate: PositiveFloat = Field(1.0, description="[rad/s]")
+    @field_validator("model")
+    @classmethod
+    def _known(cls, value):
+        return _registered("plant", value)
 
 
-class SurfaceGains(Section):
-    """Overrides of the surface coefficients of eq. 13 (left out: a11 = a12 = a41 = a42 = 2 as
-    in section 4; a21..a24, a31..a34 from lambda by SPEC R8)."""
+class SensorsConfig(Section):
+    """What the controller sees (``ideal``: the true state)."""
 
-    a11: float | None = None
-    a12: float | None = None
-    a21: float | None = None
-    a22: float | None = None
-    a23: float | None = None
-    a24: float | None = None
-    a31: float | None = None
-    a32: float | None = None
-    a33: float | None = None
-    a34: float | None = None
-    a41: float | None = None
-    a42: float | None = None
+    model: str = Field("ideal", description="a registered sensors part")
+
+    @field_validator("model")
+    @classmethod
+    def _known(cls, value):
+        return _registered("sensors", value)
 
 
-class ControllerConfig(Section):
-    kind: Literal["smc_known", "smc_unknown", "nsmc", "none"] = "smc_known"
-    gains: Literal["default", "paper-magnitudes"] = Field(
-        "default", description="R9: eta = eps = 5 (default) or 50 (paper-magnitudes)")
-    eta: EtaLike | None = Field(None, description="eta_1..4, overrides the profile")
-    epsilon: EpsLike | None = Field(None, description="eps_1..4 (SMC unknown), overrides")
-    switching: Literal["sign", "sat", "tanh"] = "sat"
-    kappa: PositiveFloat = Field(0.5, description="boundary layer of sat / tanh, eq. 37")
-    lambda_: PositiveFloat = Field(0.7, alias="lambda", description="R8 triple-pole location")
-    surfaces: SurfaceGains = SurfaceGains()
-    pairing: Literal["standard", "paper"] = Field("standard", description="R7")
-    hidden_units: int = Field(20, ge=1, le=4096, description="h (NSMC)")
-    gamma: PositiveFloat = Field(1.0, description="adaptation gain (NSMC)")
-    k_n: NonNegFloat = Field(0.01, description="sigma-modification leakage (NSMC)")
-    adaptation_sign: Literal["lyapunov", "paper"] = Field("lyapunov", description="R14")
-    control_law: Literal["restored", "paper"] = Field(
-        "restored", description="R13: input gains of (26) restored or as printed")
-    input_scale: InputScale = InputScale()
-    nominal: NominalParams = NominalParams()
+class ActuatorsConfig(Section):
+    """From commanded to applied inputs (``ideal``: u passed through)."""
+
+    model: str = Field("ideal", description="a registered actuators part")
+
+    @field_validator("model")
+    @classmethod
+    def _known(cls, value):
+        return _registered("actuators", value)
+
+
+class EnvironmentConfig(Section):
+    """Forces of the surroundings on the quads and the payload (``none``: still air)."""
+
+    model: str = Field("none", description="a registered environment part")
+
+    @field_validator("model")
+    @classmethod
+    def _known(cls, value):
+        return _registered("environment", value)
+
+
+class ControllerSection(Section):
+    """Base of every controller's configuration section (``controller:`` in a scenario).
+
+    Each controller module declares its own subclass, with its own keys, and registers it with
+    its part (:func:`quadpayload.stages.register`); ``controller.kind`` selects the section.
+    Keys that belong to another registered controller are ignored (a scenario or a sweep can
+    switch ``controller.kind`` on a base that sets another controller's keys); keys that no
+    controller knows are refused.
+    """
+
+    kind: str
 
     model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)
 
-    def gain_vector(self, which: str) -> tuple[float, float, float, float]:
-        value = self.eta if which == "eta" else self.epsilon
-        if value is None:
-            value = GAIN_PROFILES[self.gains]
-        if isinstance(value, (int, float)):
-            return (float(value),) * 4
-        return tuple(float(v) for v in value)
+
+_CONTROLLER_SECTIONS: dict[str, type[ControllerSection]] = {}
+DEFAULT_CONTROLLER = "smc_known"
+
+
+def register_controller_section(kind: str, section: type[ControllerSection]) -> None:
+    """Make ``controller.kind: <kind>`` validate with ``section`` (called by stages.register)."""
+    if not (isinstance(section, type) and issubclass(section, ControllerSection)):
+        raise TypeError(f"controller {kind!r}: its section must subclass ControllerSection")
+    _CONTROLLER_SECTIONS[kind] = section
+
+
+def controller_sections() -> dict[str, type[ControllerSection]]:
+    """Registered controller kinds and their sections (the package's own are loaded first)."""
+    from . import builtin  # noqa: F401  (registers the package's parts)
+
+    return dict(_CONTROLLER_SECTIONS)
+
+
+def _section_keys(section: type[ControllerSection]) -> set[str]:
+    keys = set()
+    for name, f in section.model_fields.items():
+        keys.add(name)
+        if f.alias:
+            keys.add(f.alias)
+    return keys
+
+
+def _controller_section(value):
+    if isinstance(value, ControllerSection):
+        return value
+    if not isinstance(value, dict):
+        return value    # the union of sections refuses it with pydantic's own message
+    sections = controller_sections()
+    kind = value.get("kind", DEFAULT_CONTROLLER)
+    if kind not in sections:
+        raise ValueError(f"controller.kind: {kind!r} is not a registered controller; "
+                         f"allowed: {', '.join(repr(k) for k in sections)}")
+    section = sections[kind]
+    own = _section_keys(section)
+    others = set().union(*(_section_keys(s) for k, s in sections.items() if k != kind))
+    data = {k: v for k, v in value.items() if k in own or k not in others}
+    data["kind"] = kind
+    return section.model_validate(data)
+
+
+def _default_controller() -> ControllerSection:
+    return _controller_section({"kind": DEFAULT_CONTROLLER})
+
+
+ControllerConfig = Annotated[SerializeAsAny[ControllerSection],
+                             BeforeValidator(_controller_section)]
 
 
 class SimConfig(Section):
@@ -299,7 +354,10 @@ class Scenario(Section):
     formation: FormationParams = FormationParams()
     leader: Leader = RampLeader()
     plant: PlantConfig = PlantConfig()
-    controller: ControllerConfig = ControllerConfig()
+    controller: ControllerConfig = Field(default_factory=_default_controller)
+    sensors: SensorsConfig = SensorsConfig()
+    actuators: ActuatorsConfig = ActuatorsConfig()
+    environment: EnvironmentConfig = EnvironmentConfig()
     sim: SimConfig = SimConfig()
     initial: InitialState = InitialState()
 
@@ -310,8 +368,8 @@ class Scenario(Section):
             raise ValueError(f"initial.quad_positions: {len(pos)} positions given for "
                              f"formation.n = {self.formation.n} quads (set it to null to start "
                              f"every quad on the ground under its formation position)")
-        if self.sim.integrator == "rk45" and self.controller.kind == "smc_unknown" \
-                and self.controller.switching == "sign":
+        if self.sim.integrator == "rk45" and getattr(self.controller, "switching",
+                                                      None) == "sign":
             raise ValueError("sim.integrator: rk45 cannot integrate controller.switching = sign "
                              "(its step collapses; SPEC §8); use rk4")
         return self

@@ -27,7 +27,8 @@ def kernel(**options):
     gets the same ones.
     """
     options.setdefault("fastmath", FASTMATH)
-    return njit(cache=True, _nrt=False, error_model="numpy", **options)
+    options.setdefault("cache", True)
+    return njit(_nrt=False, error_model="numpy", **options)
 
 
 @kernel(inline="always")

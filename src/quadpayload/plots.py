@@ -73,9 +73,18 @@ QUAD_COLORS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b",
 CONTROLLER_COLORS = {"smc_known": "#4c4c4c", "smc_unknown": "#e08214", "nsmc": "#1b7bd1",
                      "none": "#999999"}
 EXTRA_COLORS = ("#8e44ad", "#16a085", "#c0392b", "#2c3e50")
-CONTROLLER_NAMES = {"smc_known": "SMC, known dynamics (eq. 15)",
-                    "smc_unknown": "SMC, unknown dynamics (eq. 19)",
-                    "nsmc": "neuro-SMC (eqs. 23-27)", "none": "no controller"}
+
+
+def controller_name(kind: str) -> str:
+    """A controller's label, as its part declares it (the kind where none is registered)."""
+    from . import stages
+
+    try:
+        return stages.get("controller", kind).label or kind
+    except KeyError:
+        return kind
+
+
 PLANT_NAMES = {"paper": "P1 (paper's eq. 8)", "cable": "P2 (cable plant)"}
 OUTPUT_COLORS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b")
 
@@ -158,7 +167,7 @@ def run_label(ds: xr.Dataset) -> str:
 def describe(ds: xr.Dataset) -> str:
     """One line: controller, plant, control mode, gains, status."""
     s = scenario_of(ds)
-    ctrl = CONTROLLER_NAMES.get(ds.attrs.get("controller", ""), ds.attrs.get("controller", "?"))
+    ctrl = controller_name(ds.attrs.get("controller", "?"))
     plant = PLANT_NAMES.get(ds.attrs.get("plant", ""), ds.attrs.get("plant", "?"))
     parts = [ctrl, plant]
     if s is not None:
@@ -166,8 +175,9 @@ def describe(ds: xr.Dataset) -> str:
             parts.append(f"{s.sim.control_rate:g} Hz zero-order hold")
         else:
             parts.append("continuous-time control")
-        eta = s.controller.gain_vector("eta")
-        parts.append(f"eta = {eta[0]:g}" if len(set(eta)) == 1 else f"eta = {eta}")
+        if hasattr(s.controller, "gain_vector"):   # the sliding-mode controllers
+            eta = s.controller.gain_vector("eta")
+            parts.append(f"eta = {eta[0]:g}" if len(set(eta)) == 1 else f"eta = {eta}")
     status = ds.attrs.get("status", "completed")
     if status != "completed":
         parts.append(str(ds.attrs.get("status_message", status)))
@@ -535,13 +545,19 @@ RUN_FIGURES = {
 }
 
 
+# the logged variable a figure needs, where the run's parts may not log it
+FIGURE_NEEDS = {"weights": "theta_hat_norm", "lumped": "lumped_true", "surfaces": "s",
+                "tension": "tension"}
+
+
 def run_figure_names(ds: xr.Dataset) -> list[str]:
-    """The figures that apply to this run (weights only for the NSMC, tensions only on P2)."""
+    """The figures that apply to this run: weights only for the NSMC, tensions only on P2, and
+    surfaces and lumped terms only for a controller that logs them."""
     names = []
     for name in RUN_FIGURES:
         if name == "weights" and ds.attrs.get("controller") != "nsmc":
             continue
-        if name == "tension" and "tension" not in ds:
+        if name in FIGURE_NEEDS and FIGURE_NEEDS[name] not in ds:
             continue
         names.append(name)
     return names

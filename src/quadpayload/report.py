@@ -135,6 +135,16 @@ SUMMARY_UNITS = {
 }
 
 
+def _key(s, kind: str, key: str):
+    """Key ``key`` of controller ``kind``: the scenario's where it runs that controller, else
+    that controller's default."""
+    if s.controller.kind == kind:
+        return getattr(s.controller, key)
+    from .config import controller_sections
+
+    return controller_sections()[kind].model_fields[key].default
+
+
 def _overrides_text(overrides: dict[str, Any]) -> str:
     return " ".join(f"{k}={v}" for k, v in overrides.items())
 
@@ -661,9 +671,10 @@ def _setup_blocks(records: list[RunRecord], meta: dict[str, Any]) -> list[Block]
                      f"a31..a34 = {', '.join(f'{v:.5g}' for v in a3)}"],
         ["gains (R9)", "default eta = eps = 5 (paper-*, cable-*); paper-magnitudes eta = eps = "
                        "50 (chatter-*); sat switching, kappa = "
-                       f"{s.controller.kappa}"],
-        ["network (R12)", f"h = {s.controller.hidden_units}, gamma = {s.controller.gamma}, "
-                          f"k_n = {s.controller.k_n}, Theta(0) = 0, seed {s.sim.seed}"],
+                       f"{_key(s, 'smc_unknown', 'kappa')}"],
+        ["network (R12)", f"h = {_key(s, 'nsmc', 'hidden_units')}, gamma = "
+                          f"{_key(s, 'nsmc', 'gamma')}, k_n = {_key(s, 'nsmc', 'k_n')}, "
+                          f"Theta(0) = 0, seed {s.sim.seed}"],
         ["simulation", f"t_final = {s.sim.t_final} s, {s.sim.integrator.upper()} at dt = "
                        f"{s.sim.dt} s, controller in every stage (continuous) unless sampled; "
                        f"logged every {s.sim.log_interval} s"],

@@ -72,7 +72,7 @@ class RunStatus:
         elif has_payload and 0 <= self.state < L.NPAY:
             where = f"payload, state {('x', 'y', 'z', 'xdot', 'ydot', 'zdot')[self.state]}"
         else:
-            where = "network weights"
+            where = f"controller state {self.state - (L.NPAY if has_payload else 0)}"
         return f"{what}: {where}, at t = {self.time:.4f} s"
 
 
@@ -82,19 +82,43 @@ class Result:
 
     scenario: Scenario
     time: np.ndarray            # (T,) s
-    states: np.ndarray          # (T, n_plant) layout.py state vector without network weights
-    diag: np.ndarray            # (T, N, NDIAG + NREF) diagnostics and desired states
+    states: np.ndarray          # (T, n_plant) plant states (layout.py), no controller states
+    diag: np.ndarray            # (T, N, d_width) per-quad rows: u, reference, diagnostics
     status: RunStatus
     wall_time_s: float
-    theta_final: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    theta_final: np.ndarray = field(default_factory=lambda: np.zeros(0))  # controller states
+    columns: list = field(default_factory=list)   # (Diagnostic, first column) of a diag row
 
     @property
     def completed(self) -> bool:
         return self.status.completed
 
     @property
+    def has_payload(self) -> bool:
+        return self.states.shape[1] > L.NX * self.scenario.formation.n
+
+    @property
     def message(self) -> str:
-        return self.status.message(self.scenario.plant.model == "cable")
+        return self.status.message(self.has_payload)
+
+    def logged(self, name: str) -> np.ndarray:
+        """The logged per-quad quantity ``name`` (T, N) or (T, N, width), e.g. ``"u"``,
+        ``"s"``, ``"tension"``; KeyError if this run's parts do not log it."""
+        for d, col in self.columns:
+            if d.name == name:
+                if col + d.width > self.diag.shape[2]:
+                    raise KeyError(f"{name!r} is declared beyond the logged row")
+                block = self.diag[:, :, col:col + d.width]
+                return block[:, :, 0] if d.dim is None else block
+        raise KeyError(f"{name!r} is not logged by this run (logged: "
+                       f"{', '.join(d.name for d, _ in self.columns)})")
+
+    @property
+    def reference(self) -> np.ndarray:
+        """(T, N, NREF) desired states (layout R_*)."""
+        from .assemble import D_REF
+
+        return self.diag[:, :, D_REF:D_REF + L.NREF]
 
     def to_dataset(self) -> xr.Dataset:
         return to_dataset(self)
@@ -119,8 +143,7 @@ def to_dataset(r: Result) -> xr.Dataset:
     n = r.scenario.formation.n
     T = r.time.size
     q = r.states[:, : L.NX * n].reshape(T, n, L.NX)
-    d = r.diag[:, :, : L.NDIAG]
-    ref = r.diag[:, :, L.NDIAG:]
+    ref = r.reference
     pos_d = ref[:, :, L.R_POS:L.R_POS + 3]
     vel_d = ref[:, :, L.R_VEL:L.R_VEL + 3]
     att_d = np.zeros((T, n, 3))
@@ -138,36 +161,22 @@ def to_dataset(r: Result) -> xr.Dataset:
         "position_error": (tqa, pos_d - q[:, :, 0:3],
                            {"units": "m", "long_name": "desired - actual"}),
         "attitude_error": (tqg, att_d - q[:, :, 3:6], {"units": "rad"}),
-        "u": (("time", "quad", "input"), d[:, :, L.D_U:L.D_U + 4],
-              {"units": "N, N, N, N m", "long_name": "u1 thrust, u2 = F4 - F2, u3 = F3 - F1, "
-                                                     "u4 yaw torque"}),
-        "s": (("time", "quad", "surface"), d[:, :, L.D_S:L.D_S + 4],
-              {"long_name": "sliding surfaces (eq. 13)"}),
-        "f_true": (("time", "quad", "output"), d[:, :, L.D_F_TRUE:L.D_F_TRUE + 6],
-                   {"long_name": "plant's f1..f6 (eq. 11, surface order)"}),
-        "f_model": (("time", "quad", "output"), d[:, :, L.D_F_MODEL:L.D_F_MODEL + 6],
-                    {"long_name": "controller's f1..f6: true (SMC known), nominal (SMC "
-                                  "unknown), network estimate (NSMC)"}),
-        "lumped_true": (("time", "quad", "surface"), d[:, :, L.D_LUMP_TRUE:L.D_LUMP_TRUE + 4],
-                        {"long_name": "a11 f1, a21 f2 + a23 f3, a31 f4 + a33 f5, a41 f6"}),
-        "lumped_model": (("time", "quad", "surface"),
-                         d[:, :, L.D_LUMP_MODEL:L.D_LUMP_MODEL + 4],
-                         {"long_name": "the controller's model of the lumped terms"}),
-        "theta_hat_norm": (("time", "quad", "output"), d[:, :, L.D_THNORM:L.D_THNORM + 6],
-                           {"long_name": "||theta_hat_k|| (Fig. 32)"}),
-        "lyapunov": (("time", "quad"), d[:, :, L.D_VSURF],
-                     {"long_name": "V of eq. 16: sum s_k^2 / 2"}),
-        "weight_energy": (("time", "quad"), d[:, :, L.D_VWEIGHT],
-                          {"long_name": "sum ||theta_hat_k||^2 / (2 gamma); eq. 28 needs the "
-                                        "unknown ideal weights, so this is logged instead"}),
     }
-    if r.scenario.plant.model == "cable":
+    coords = {"time": ("time", r.time, {"units": "s"}), "quad": np.arange(1, n + 1),
+              "axis": ["x", "y", "z"], "angle": ["phi", "theta", "psi"]}
+    for d, _ in r.columns:
+        attrs = {k: v for k, v in (("units", d.units), ("long_name", d.long_name)) if v}
+        dims = ("time", "quad") if d.dim is None else ("time", "quad", d.dim)
+        data[d.name] = (dims, r.logged(d.name), attrs)
+        if d.dim is not None:
+            coords.setdefault(d.dim, list(d.coords))
+    if r.has_payload:
         off = L.NX * n
         data["payload_position"] = (("time", "axis"), r.states[:, off:off + 3], {"units": "m"})
         data["payload_velocity"] = (("time", "axis"), r.states[:, off + 3:off + 6],
                                     {"units": "m/s"})
-        data["tension"] = (("time", "quad"), d[:, :, L.D_TENSION], {"units": "N"})
-        data["slack"] = (("time", "quad"), (d[:, :, L.D_TENSION] <= 0.0).astype(np.int8),
+    if "tension" in data:
+        data["slack"] = (("time", "quad"), (r.logged("tension") <= 0.0).astype(np.int8),
                          {"long_name": "1 where the cable carries no tension"})
     s = r.scenario
     payload_d = pos_d[:, 0, :].copy()
@@ -181,10 +190,7 @@ def to_dataset(r: Result) -> xr.Dataset:
                                   {"units": "m", "long_name": "desired payload position"})
     ds = xr.Dataset(
         data_vars=data,
-        coords={"time": ("time", r.time, {"units": "s"}), "quad": np.arange(1, n + 1),
-                "axis": ["x", "y", "z"], "angle": ["phi", "theta", "psi"],
-                "input": ["u1", "u2", "u3", "u4"], "surface": ["s1", "s2", "s3", "s4"],
-                "output": ["f1", "f2", "f3", "f4", "f5", "f6"]},
+        coords=coords,
         attrs={
             "title": f"quadpayload run: {s.name}",
             "scenario_name": s.name,

@@ -14,7 +14,7 @@ from typing import Any, get_args
 import yaml
 from pydantic import BaseModel, ValidationError
 
-from .config import Scenario
+from .config import ControllerSection, Scenario, controller_sections
 
 
 class ScenarioError(ValueError):
@@ -120,6 +120,8 @@ def parse_overrides(pairs: list[str] | None) -> dict[str, Any]:
 
 def _models_in(annotation: Any) -> list[type[BaseModel]]:
     """The pydantic models a field annotation can hold (through Annotated, Union, list)."""
+    if annotation is ControllerSection:  # the section of whichever controller is registered
+        return list(controller_sections().values())
     if isinstance(annotation, type) and issubclass(annotation, BaseModel):
         return [annotation]
     return [m for arg in get_args(annotation) for m in _models_in(arg)]

@@ -5,33 +5,34 @@ from __future__ import annotations
 import time as _time
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from . import layout as L
 from .assemble import Assembly, assemble
 from .config import Scenario
-from .engine import divergence_margin, integrate_rk4, log_sample, make_work, rhs_function
+from .engine import compiled, divergence_margin, integrator, rhs_function
 from .results import Result, RunStatus
 
 
-def _log_buffers(a: Assembly, n_log: int):
+def n_log_rows(s: Scenario) -> int:
+    """Rows of the log buffer of one RK4 run: the log grid and the final state."""
+    n_steps, log_every = s.sim.n_steps, s.sim.log_every
+    return n_steps // log_every + 1 + (1 if n_steps % log_every else 0)
+
+
+def log_buffers(a: Assembly, n_log: int):
+    """Time (T,), plant states (T, n_plant) and per-quad rows (T, N, d_width) of a run."""
     return (np.zeros(n_log), np.zeros((n_log, a.n_plant)),
-            np.zeros((n_log, a.n, L.NDIAG + L.NREF)))
+            np.zeros((n_log, a.n, a.sizes.d_width)))
 
 
 def _run_rk4(s: Scenario, a: Assembly, progress: bool):
     sim = s.sim
     n_steps, log_every = sim.n_steps, sim.log_every
-    n_log = n_steps // log_every + 1 + (1 if n_steps % log_every else 0)
-    log_t, log_y, log_diag = _log_buffers(a, n_log)
-    work = make_work(a.n, a.hidden_units, a.n_theta)
+    log_t, log_y, log_diag = log_buffers(a, n_log_rows(s))
+    work = a.make_work()
     y = a.y0.copy()
-    ny = y.size
-    stages = np.zeros((4, ny))
-    ytmp = np.zeros(ny)
-    u_held = np.zeros((a.n, 4))
-    rate_held = np.zeros(a.n_theta)
     log_idx = np.zeros(1, dtype=np.int64)
+    integrate = integrator(a.cacheable)
     # chunks of whole log intervals, so progress can be shown and Ctrl-C is honoured
     chunk = max(log_every, (max(1000, n_steps // 200) // log_every) * log_every)
     bar = None
@@ -47,10 +48,9 @@ def _run_rk4(s: Scenario, a: Assembly, progress: bool):
         while step < n_steps:
             end = min(step + chunk, n_steps)
             # the final state is always logged, on the log grid or not (log_final)
-            code, quad, state, at = integrate_rk4(
-                y, 0.0, sim.dt, step, end, sim.sample_every, log_every, a.model, work,
-                u_held, rate_held, stages, ytmp, log_t, log_y, log_diag, log_idx,
-                end == n_steps)
+            code, quad, state, at = integrate(
+                y, 0.0, sim.dt, step, end, sim.sample_every, log_every, a.loop, work, a.sizes,
+                log_t, log_y, log_diag, log_idx, end == n_steps)
             if bar is not None:
                 bar.update(round((at - step) * sim.dt, 6))
             if code != L.ST_COMPLETED:
@@ -66,9 +66,12 @@ def _run_rk4(s: Scenario, a: Assembly, progress: bool):
 
 def _run_rk45(s: Scenario, a: Assembly):
     """Adaptive reference path: scipy RK45 with a bounded step, on the same compiled rhs."""
+    from scipy.integrate import solve_ivp  # imported here: 0.3 s that an RK4 run never needs
+
     sim = s.sim
-    work = make_work(a.n, a.hidden_units, a.n_theta)
-    fun = rhs_function(a.model, work, a.n_theta)
+    work = a.make_work()
+    fun = rhs_function(a.loop, work, a.sizes, a.cacheable)
+    log_sample = compiled("log_sample", a.cacheable)
     t_eval = np.arange(sim.n_steps // sim.log_every + 1) * sim.log_interval
     t_eval = t_eval[t_eval <= sim.t_final + 1e-12]
     if t_eval[-1] < sim.t_final - 1e-12:
@@ -88,11 +91,11 @@ def _run_rk45(s: Scenario, a: Assembly):
     elif not sol.success:
         status = RunStatus(L.ST_NONFINITE, -1, -1, float(sol.t[-1]) if sol.t.size else 0.0)
     T = sol.t.size
-    log_t, log_y, log_diag = _log_buffers(a, T)
+    log_t, log_y, log_diag = log_buffers(a, T)
     for k in range(T):
-        log_sample(sol.t[k], np.ascontiguousarray(sol.y[:, k]), a.model, work, log_t, log_y,
-                   log_diag, k)
-    theta = sol.y[a.n_plant:, -1] if T else np.zeros(a.n_theta)
+        log_sample(sol.t[k], np.ascontiguousarray(sol.y[:, k]), a.loop, work, a.sizes, log_t,
+                   log_y, log_diag, k)
+    theta = sol.y[a.n_plant:, -1] if T else np.zeros(a.n_z)
     return log_t, log_y, log_diag, status, theta
 
 
@@ -109,4 +112,5 @@ def simulate(scenario: Scenario, *, progress: bool = False) -> Result:
     else:
         t, y, d, status, theta = _run_rk45(scenario, a)
     return Result(scenario=scenario, time=t, states=y, diag=d, status=status,
-                  wall_time_s=_time.perf_counter() - start, theta_final=np.array(theta))
+                  wall_time_s=_time.perf_counter() - start, theta_final=np.array(theta),
+                  columns=a.columns)

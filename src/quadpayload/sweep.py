@@ -35,7 +35,7 @@ import math
 import time as _time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Annotated, Any, Literal, Union
+from typing import Annotated, Any, Union
 
 import numpy as np
 import pandas as pd
@@ -168,8 +168,9 @@ class SweepSpec(_Strict):
     name: str = "sweep"
     description: str = ""
     base: str = Field(description="shipped scenario id or YAML path (relative to the sweep file)")
-    controllers: list[Literal["smc_known", "smc_unknown", "nsmc"]] | None = Field(
-        None, description="compared controllers (default: the base scenario's)")
+    controllers: list[str] | None = Field(
+        None, description="compared controllers, registered kinds (default: the base "
+                          "scenario's)")
     runs: int = Field(1, ge=1, description="random draws per grid point")
     seed: int = Field(0, ge=0)
     log_interval: float = Field(0.1, gt=0.0, description="[s] log interval of every run")
@@ -180,6 +181,12 @@ class SweepSpec(_Strict):
     @classmethod
     def _distinct(cls, value):
         if value is not None:
+            from .config import controller_sections
+
+            unknown = [v for v in value if v not in controller_sections()]
+            if unknown:
+                raise ValueError(f"{unknown[0]!r} is not a registered controller; allowed: "
+                                 f"{', '.join(repr(k) for k in controller_sections())}")
             if not value:
                 raise ValueError("list at least one controller (or leave the key out)")
             if len(set(value)) != len(value):
@@ -511,14 +518,14 @@ class _LeanDataset:
         n = result.scenario.formation.n
         T = result.time.size
         q = result.states[:, : L.NX * n].reshape(T, n, L.NX)
-        pos_d = result.diag[:, :, L.NDIAG + L.R_POS:L.NDIAG + L.R_POS + 3]
+        pos_d = result.reference[:, :, L.R_POS:L.R_POS + 3]
         self._vars = {"time": result.time, "position": q[:, :, 0:3],
-                      "position_error": pos_d - q[:, :, 0:3],
-                      "u": result.diag[:, :, L.D_U:L.D_U + 4]}
-        if result.scenario.plant.model == "cable":
+                      "position_error": pos_d - q[:, :, 0:3], "u": result.logged("u")}
+        if result.has_payload:
             off = L.NX * n
             self._vars["payload_position"] = result.states[:, off:off + 3]
-            self._vars["tension"] = result.diag[:, :, L.D_TENSION]
+        if any(d.name == "tension" for d, _ in result.columns):
+            self._vars["tension"] = result.logged("tension")
         self.attrs = {"status": "completed" if result.completed else "diverged",
                       "status_message": result.message}
 

@@ -1,3 +1,4 @@
-"""The paper's controllers (section 3): SMC with known dynamics (eq. 15), SMC with unknown
-dynamics (eq. 19 + eq. 37) and the neuro-sliding-mode controller (eqs. 23-27), all built on the
-sliding surfaces of eqs. 12-13 with the resolutions of SPEC §5-7."""
+"""Controllers, one module each: SMC with known dynamics (smc_known.py, eq. 15), SMC with unknown
+dynamics (smc_unknown.py, eq. 19 + eq. 37), the neuro-sliding-mode controller (nsmc.py and its
+network, network.py, eqs. 23-27) and no control (passive.py), the first three built on the
+sliding surfaces of eqs. 12-13 (surfaces.py) with the resolutions of SPEC §5-7."""

@@ -14,10 +14,8 @@ from .. import layout as L
 from ..numerics import kernel, tanh
 from ..simd import add4, fma4, hsum4, load4, mul4, store4, zeros4
 
-# surface (0-based) and surface coefficient index (into cp) that train each output (R12)
-OUTPUT_SURFACE = np.array([0, 1, 1, 2, 2, 3], dtype=np.int64)
-OUTPUT_COEFF = np.array([L.CP_A + 0, L.CP_A + 4, L.CP_A + 6, L.CP_A + 8, L.CP_A + 10,
-                         L.CP_A + 12], dtype=np.int64)
+N_OUT = 6          # network outputs f1..f6
+N_IN = 19          # network inputs (R12), see network_inputs
 
 INPUT_NAMES = ("e_x", "e_y", "e_z", "e_xdot", "e_ydot", "e_zdot", "phi", "theta",
                "psi - psi_d", "phidot", "thetadot", "psidot", "xdot", "ydot", "zdot",
@@ -26,11 +24,11 @@ INPUT_NAMES = ("e_x", "e_y", "e_z", "e_xdot", "e_ydot", "e_zdot", "phi", "theta"
 
 def hidden_weights(rng: np.random.Generator, n_quads: int, hidden_units: int) -> np.ndarray:
     """Fixed random input-layer weights H, U(-1, 1), one (n x h) matrix per quad (R12)."""
-    return rng.uniform(-1.0, 1.0, size=(n_quads, L.N_IN, hidden_units))
+    return rng.uniform(-1.0, 1.0, size=(n_quads, N_IN, hidden_units))
 
 
 @kernel(inline="always")
-def network_inputs(y, i, n, ref, e_pos, e_vel, e_sum, cp, out):
+def network_inputs(y, i, n, ref, e_pos, e_vel, e_sum, p, out):
     """Inputs varpi_i of quad i (Remark 3.3, R12), scaled to O(1).
 
     Own position and velocity errors, roll, pitch and yaw relative to psi_d, body rates,
@@ -39,10 +37,10 @@ def network_inputs(y, i, n, ref, e_pos, e_vel, e_sum, cp, out):
     neighbour term is a mean, not a list, so the input size does not grow with N.
     """
     b = L.NX * i
-    sp = cp[L.CP_INV_SCALE_POS]
-    sv = cp[L.CP_INV_SCALE_VEL]
-    sa = cp[L.CP_INV_SCALE_ANG]
-    sr = cp[L.CP_INV_SCALE_RATE]
+    sp = p.inv_scale_pos
+    sv = p.inv_scale_vel
+    sa = p.inv_scale_ang
+    sr = p.inv_scale_rate
     mean_neighbour = sp / (n - 1)
     for a in range(3):
         out[a] = e_pos[i, a] * sp
@@ -70,15 +68,15 @@ def hidden_preactivation(H_i, varpi, out):
     for jb in range(0, h - 3, 4):
         even = mul4(load4(H_i[0], jb), varpi[0])
         odd = zeros4()
-        for m in range(1, L.N_IN - 1, 2):
+        for m in range(1, N_IN - 1, 2):
             odd = fma4(load4(H_i[m], jb), varpi[m], odd)
             even = fma4(load4(H_i[m + 1], jb), varpi[m + 1], even)
-        if L.N_IN % 2 == 0:
-            odd = fma4(load4(H_i[L.N_IN - 1], jb), varpi[L.N_IN - 1], odd)
+        if N_IN % 2 == 0:
+            odd = fma4(load4(H_i[N_IN - 1], jb), varpi[N_IN - 1], odd)
         store4(out, jb, add4(even, odd))
     for j in range(h - h % 4, h):
         acc = 0.0
-        for m in range(L.N_IN):
+        for m in range(N_IN):
             acc += H_i[m, j] * varpi[m]
         out[j] = acc
 
@@ -101,29 +99,32 @@ def _output_block(theta, w_at, rate, r_at, sg, drive, leak, acc):
 
 
 @kernel()
-def outputs_and_rates(theta, off, sigma, s, cp, f_hat, rate, rate_off):
+def outputs_and_rates(theta, off, sigma, s, adapt, f_hat, rate, rate_off):
     """Network outputs (eq. 24) and weight rates (eq. 27 with R14) of one quad, in one pass.
 
     ``f_hat_k = theta_hat_k^T sigma`` and
     ``d theta_hat_k / dt = gamma (sign a_k s_c(k) sigma - k_n theta_hat_k)``, with theta_hat_k at
     ``theta[off + k*h : off + (k+1)*h]`` and its rate at ``rate[rate_off + k*h : ...]``.
-    ``sign = CP_ADAPT_SIGN``: -1 is the Lyapunov-consistent law (e = desired - actual makes f
-    enter s' with a minus sign); +1 is the printed law, which diverges within about a second.
+    ``adapt = (gamma, k_n, sign, a11, a21, a23, a31, a33, a41)``, a small tuple: this function
+    is called, not inlined, and its arguments are copied. ``sign``: -1 is the
+    Lyapunov-consistent law (e = desired - actual makes f enter s' with a minus sign); +1 is
+    the printed law, which diverges within about a second.
 
     One pass over sigma in blocks of four hidden units, the six outputs unrolled: sigma is
     loaded once per block and the six dot products stay in registers (59 -> 33 ns per quad at
     h = 20, against one vectorised loop per output).
     """
     h = sigma.shape[0]
-    gamma = cp[L.CP_GAMMA]
-    leak = -gamma * cp[L.CP_KN]
-    g = gamma * cp[L.CP_ADAPT_SIGN]
-    d0 = g * cp[OUTPUT_COEFF[0]] * s[OUTPUT_SURFACE[0]]
-    d1 = g * cp[OUTPUT_COEFF[1]] * s[OUTPUT_SURFACE[1]]
-    d2 = g * cp[OUTPUT_COEFF[2]] * s[OUTPUT_SURFACE[2]]
-    d3 = g * cp[OUTPUT_COEFF[3]] * s[OUTPUT_SURFACE[3]]
-    d4 = g * cp[OUTPUT_COEFF[4]] * s[OUTPUT_SURFACE[4]]
-    d5 = g * cp[OUTPUT_COEFF[5]] * s[OUTPUT_SURFACE[5]]
+    gamma, k_n, sign, a11, a21, a23, a31, a33, a41 = adapt
+    leak = -gamma * k_n
+    g = gamma * sign
+    # output k is trained by the surface that contains it, through its coefficient (R12)
+    d0 = g * a11 * s[0]
+    d1 = g * a21 * s[1]
+    d2 = g * a23 * s[1]
+    d3 = g * a31 * s[2]
+    d4 = g * a33 * s[2]
+    d5 = g * a41 * s[3]
     a0, a1, a2, a3, a4, a5 = zeros4(), zeros4(), zeros4(), zeros4(), zeros4(), zeros4()
     for jb in range(0, h - 3, 4):
         sg = load4(sigma, jb)
@@ -143,7 +144,7 @@ def outputs_and_rates(theta, off, sigma, s, cp, f_hat, rate, rate_off):
     f_hat[5] = hsum4(a5)
     drives = (d0, d1, d2, d3, d4, d5)
     for j in range(h - h % 4, h):
-        for k in range(L.N_OUT):
+        for k in range(N_OUT):
             w_kj = theta[off + k * h + j]
             f_hat[k] += w_kj * sigma[j]
             rate[rate_off + k * h + j] = drives[k] * sigma[j] + leak * w_kj

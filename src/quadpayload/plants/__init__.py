@@ -1,1 +1,2 @@
-"""Plants: the quadrotor of eq. 1 and the two interconnections (P1 paper, P2 cable)."""
+"""Plants, one module each: the quadrotor of eq. 1 shared by all (quadrotor.py), P1 the paper's
+interconnection (paper.py), P2 the cable plant (cable.py)."""

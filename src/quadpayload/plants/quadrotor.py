@@ -8,16 +8,49 @@ their own parameter vector (true or nominal) and their own idea of the external 
 from __future__ import annotations
 
 import math
+from collections import namedtuple
+
+import numpy as np
 
 from .. import layout as L
 from ..numerics import kernel, sincos
 from ..simd import load4, store4
 
+# quadrotor parameters, one bundle for the plant and one for a controller's nominal model [SI]
+QuadParams = namedtuple("QuadParams", [
+    "m",        # mass [kg]
+    "g",        # gravity [m/s^2]
+    "jr",       # rotor inertia J_r [N s^2/rad]
+    "arm",      # arm length l [m]
+    "ix", "iy", "iz",    # inertia [N s^2/rad]
+    "k1", "k2", "k3",    # translational drag [N s/m]
+    "k4", "k5", "k6",    # rotational drag [N s/rad] (K4, K5 multiplied by l in eq. 1; K6 not)
+    "b",        # lift coefficient [N s^2]
+    "d",        # force-to-moment factor
+    "s_y",      # R2: sign of the sin(phi)cos(psi) term in y-acceleration (-1 rotation, +1 printed)
+    "rotor_speeds",      # R3: False -> Omega_r = 0, True -> Omega_r from rotor speeds
+    "inv_m", "inv_ix", "inv_iy", "inv_iz",   # reciprocals: the hot path multiplies
+])
+
+
+def quad_params(p, plant) -> QuadParams:
+    """The bundle of a :class:`~quadpayload.config.QuadrotorParams` under the plant options
+    ``plant`` (:class:`~quadpayload.config.PlantConfig`: R2 ``y_sign``, R3 ``omega_r``)."""
+    k1, k2, k3 = (float(v) for v in p.drag_translational)
+    k4, k5, k6 = (float(v) for v in p.drag_rotational)
+    return QuadParams(
+        m=float(p.mass), g=float(p.gravity), jr=float(p.rotor_inertia),
+        arm=float(p.arm_length), ix=float(p.ix), iy=float(p.iy), iz=float(p.iz),
+        k1=k1, k2=k2, k3=k3, k4=k4, k5=k5, k6=k6, b=float(p.lift_coefficient),
+        d=float(p.moment_factor), s_y=-1.0 if plant.y_sign == "rotation" else 1.0,
+        rotor_speeds=plant.omega_r != "zero", inv_m=1.0 / p.mass, inv_ix=1.0 / p.ix,
+        inv_iy=1.0 / p.iy, inv_iz=1.0 / p.iz)
+
 
 @kernel(inline="always")
 def rotor_forces(u, qp):
     """Invert eq. 2: rotor thrusts F1..F4 [N] from u1 (N), u2, u3 (N), u4 (N m)."""
-    d_sum = u[3] * qp[L.QP_B] / qp[L.QP_D]      # -F1 + F2 - F3 + F4
+    d_sum = u[3] * qp.b / qp.d      # -F1 + F2 - F3 + F4
     f13 = 0.5 * (u[0] - d_sum)
     f24 = 0.5 * (u[0] + d_sum)
     return (0.5 * (f13 - u[2]), 0.5 * (f24 - u[1]), 0.5 * (f13 + u[2]), 0.5 * (f24 + u[1]))
@@ -31,10 +64,10 @@ def omega_r(u, qp):
     ``-w1 + w2 - w3 + w4`` with ``w_k = sqrt(F_k / b)`` and F_k from inverting eq. 2 (negative
     thrusts clipped at 0).
     """
-    if qp[L.QP_OMEGA] == 0.0:
+    if not qp.rotor_speeds:
         return 0.0
     f1, f2, f3, f4 = rotor_forces(u, qp)
-    b = qp[L.QP_B]
+    b = qp.b
     return (-math.sqrt(max(f1, 0.0) / b) + math.sqrt(max(f2, 0.0) / b)
             - math.sqrt(max(f3, 0.0) / b) + math.sqrt(max(f4, 0.0) / b))
 
@@ -76,7 +109,7 @@ def affine_terms(q, cs, u1, fx_ext, fy_ext, fz_ext, om, qp):
     fx_ext, fy_ext, fz_ext : external force on the quad, world frame [N]
         (P1: (-F_x, -F_y, +F_z) of eq. 8; P2: the cable force).
     om : Omega_r [rad/s] (R3).
-    qp : quadrotor parameter vector (layout ``QP_*``).
+    qp : :data:`QuadParams` (true or nominal).
 
     Returns
     -------
@@ -86,14 +119,14 @@ def affine_terms(q, cs, u1, fx_ext, fy_ext, fz_ext, om, qp):
     these are the SPEC's f1..f6 in order. f_x and f_y contain u1 (eq. 11); ``r_x = df_x/du1``
     and ``r_y = df_y/du1`` let a controller evaluate them before it knows u1.
     """
-    inv_m = qp[L.QP_INV_M]
-    arm = qp[L.QP_ARM]
-    ix = qp[L.QP_IX]
-    iy = qp[L.QP_IY]
-    iz = qp[L.QP_IZ]
-    inv_ix = qp[L.QP_INV_IX]
-    inv_iy = qp[L.QP_INV_IY]
-    inv_iz = qp[L.QP_INV_IZ]
+    inv_m = qp.inv_m
+    arm = qp.arm
+    ix = qp.ix
+    iy = qp.iy
+    iz = qp.iz
+    inv_ix = qp.inv_ix
+    inv_iy = qp.inv_iy
+    inv_iz = qp.inv_iz
     cphi = cs[C_PHI]
     sphi = cs[S_PHI]
     cth = cs[C_THETA]
@@ -103,16 +136,16 @@ def affine_terms(q, cs, u1, fx_ext, fy_ext, fz_ext, om, qp):
     phid = q[L.PHID]
     thd = q[L.THETAD]
     psid = q[L.PSID]
-    f_z = -qp[L.QP_G] + (fz_ext - qp[L.QP_K3] * q[L.ZD]) * inv_m
+    f_z = -qp.g + (fz_ext - qp.k3 * q[L.ZD]) * inv_m
     r_x = (cphi * sth * cpsi + sphi * spsi) * inv_m
     # R2: s_y = -1 is the ZYX rotation; the paper prints +1
-    r_y = (cphi * sth * spsi + qp[L.QP_SY] * sphi * cpsi) * inv_m
-    f_x = r_x * u1 + (fx_ext - qp[L.QP_K1] * q[L.XD]) * inv_m
-    f_y = r_y * u1 + (fy_ext - qp[L.QP_K2] * q[L.YD]) * inv_m
-    f_phi = (thd * psid * (iy - iz) + qp[L.QP_JR] * thd * om - qp[L.QP_K4] * arm * phid) * inv_ix
-    f_theta = (psid * phid * (iz - ix) + qp[L.QP_JR] * phid * om
-               - qp[L.QP_K5] * arm * thd) * inv_iy
-    f_psi = (phid * thd * (ix - iy) - qp[L.QP_K6] * psid) * inv_iz
+    r_y = (cphi * sth * spsi + qp.s_y * sphi * cpsi) * inv_m
+    f_x = r_x * u1 + (fx_ext - qp.k1 * q[L.XD]) * inv_m
+    f_y = r_y * u1 + (fy_ext - qp.k2 * q[L.YD]) * inv_m
+    f_phi = (thd * psid * (iy - iz) + qp.jr * thd * om - qp.k4 * arm * phid) * inv_ix
+    f_theta = (psid * phid * (iz - ix) + qp.jr * phid * om
+               - qp.k5 * arm * thd) * inv_iy
+    f_psi = (phid * thd * (ix - iy) - qp.k6 * psid) * inv_iz
     return (f_z, f_y, f_phi, f_x, f_theta, f_psi,
             cphi * cth * inv_m, arm * inv_ix, arm * inv_iy, inv_iz, r_x, r_y)
 
@@ -131,3 +164,26 @@ def quad_derivative(q, cs, u, fx_ext, fy_ext, fz_ext, qp, dq):
     dq[L.PHID] = f_phi + g3 * u[1]
     dq[L.THETAD] = f_theta + g5 * u[2]
     dq[L.PSID] = f_psi + g6 * u[3]
+
+
+@kernel(inline="always")
+def quads_derivative(qp, y, trig, u, fext, n, dy):
+    """Rates of the N quads' states (``dy[:12 N]``) under inputs u (N, 4) and the external
+    forces fext (N, 3) [N, world frame]; trig: the attitude trig rows of y."""
+    for i in range(n):
+        b = L.NX * i
+        quad_derivative(y[b: b + L.NX], trig[i], u[i], fext[i, 0], fext[i, 1], fext[i, 2], qp,
+                        dy[b: b + L.NX])
+
+
+def initial_quad_states(scenario, context):
+    """(12 N,) initial quad states: ``initial.quad_positions`` or, where null, at rest on the
+    ground under the formation positions at t = 0 (``context["start_positions"]``); yaw
+    ``initial.quad_yaw``, everything else zero."""
+    n = scenario.formation.n
+    y0 = np.zeros(L.NX * n)
+    pos = context["start_positions"]
+    for i in range(n):
+        y0[L.NX * i:L.NX * i + 3] = pos[i]
+        y0[L.NX * i + L.PSI] = scenario.initial.quad_yaw
+    return y0

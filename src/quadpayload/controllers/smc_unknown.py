@@ -1,0 +1,110 @@
+"""SMC with unknown dynamics: eq. 19 with its typos fixed (z''_d in u1, x'_d in u2, a41 in u4)
+and the switching term of eq. 37. The controller's f is the nominal model (nominal quadrotor
+parameters, no interconnection force); ``eps_k sw(s_k)`` covers the rest."""
+
+from __future__ import annotations
+
+from collections import namedtuple
+from typing import Literal
+
+from pydantic import Field
+
+from .. import layout as L
+from ..config import PositiveFloat
+from ..numerics import kernel, switching
+from ..plants.quadrotor import affine_terms
+from ..stages import Controller, register
+from .surfaces import (
+    SURFACE_DIAGNOSTICS,
+    EpsLike,
+    SurfaceControllerConfig,
+    all_surfaces,
+    inputs_from_model,
+    nominal_quad,
+    surface_diagnostics,
+    surface_order,
+    surface_params,
+    surface_work,
+)
+
+SWITCHING = {"sign": 0, "sat": 1, "tanh": 2}
+
+
+class SMCUnknownConfig(SurfaceControllerConfig):
+    """``controller.kind: smc_unknown``."""
+
+    kind: Literal["smc_unknown"] = "smc_unknown"
+    epsilon: EpsLike | None = Field(None, description="eps_1..4 of eq. 37, overrides the "
+                                                      "gain profile")
+    switching: Literal["sign", "sat", "tanh"] = Field("sat", description="sw of eq. 37")
+    kappa: PositiveFloat = Field(0.5, description="boundary layer of sat / tanh, eq. 37")
+
+
+# surf: SurfaceParams; quad: the nominal QuadParams; eps1..4: switching gains; switching: 0
+# sign, 1 sat, 2 tanh; kappa: boundary layer
+SMCUnknownParams = namedtuple("SMCUnknownParams", [
+    "surf", "quad", "eps1", "eps2", "eps3", "eps4", "switching", "kappa"])
+SMCUnknownWork = namedtuple("SMCUnknownWork", ["e_pos", "e_vel", "s", "brk", "fmodel"])
+
+
+@kernel(inline="always")
+def _control(p, t, meas, trig, ref, z, work, plant, plant_work, u, z_rate):
+    n = u.shape[0]
+    sp = p.surf
+    qn = p.quad
+    all_surfaces(meas, ref, sp, work, n)
+    sw = p.switching
+    kappa = p.kappa
+    e0, e1, e2, e3 = p.eps1, p.eps2, p.eps3, p.eps4
+    for i in range(n):
+        si = work.s[i]
+        bi = work.brk[i]
+        bi[0] += e0 * switching(si[0], sw, kappa)
+        bi[1] += e1 * switching(si[1], sw, kappa)
+        bi[2] += e2 * switching(si[2], sw, kappa)
+        bi[3] += e3 * switching(si[3], sw, kappa)
+    for i in range(n):
+        q = meas[L.NX * i: L.NX * i + L.NX]
+        # the nominal model: no interconnection force, Omega_r = 0 (exact under R3's default)
+        f_z, f_y, f_phi, f_x, f_theta, f_psi, g1, g3, g5, g6, r_x, r_y = affine_terms(
+            q, trig[i], 0.0, 0.0, 0.0, 0.0, 0.0, qn)
+        fm = work.fmodel[i]
+        f = surface_order(f_z, f_y, f_phi, f_x, f_theta, f_psi, sp.pairing)
+        for k in range(6):
+            fm[k] = f[k]
+        inputs_from_model(work.brk[i], fm, sp, g1, g3, g5, g6, r_x, r_y, u[i], True)
+
+
+@kernel(inline="always")
+def _diagnostics(p, t, meas, trig, ref, z, work, plant, plant_work, u, out):
+    surface_diagnostics(meas, trig, u, p.surf, work, plant, plant_work, False, z, 0, 0.0, out)
+
+
+class SMCUnknown(Controller):
+    """Eq. 19 + eq. 37: nominal model plus a switching term."""
+
+    kind = "smc_unknown"
+    label = "SMC, unknown dynamics (eq. 19)"
+    section = SMCUnknownConfig
+    params_type = SMCUnknownParams
+    diagnostics = SURFACE_DIAGNOSTICS
+
+    def params(self, scenario, context):
+        c = scenario.controller
+        eps = c.gain_vector("epsilon")
+        return SMCUnknownParams(
+            surf=surface_params(scenario), quad=nominal_quad(scenario), eps1=eps[0],
+            eps2=eps[1], eps3=eps[2], eps4=eps[3], switching=SWITCHING[c.switching],
+            kappa=float(c.kappa))
+
+    def work(self, scenario, context):
+        return SMCUnknownWork(**surface_work(scenario.formation.n))
+
+    def control_kernel(self, plant):
+        return _control
+
+    def diagnostics_kernel(self, plant):
+        return _diagnostics
+
+
+SMC_UNKNOWN = register(SMCUnknown())

@@ -1,0 +1,37 @@
+"""Every registered part passes the conformance checks (quadpayload.check), and the checks
+catch a part that breaks the contract."""
+
+from __future__ import annotations
+
+import pytest
+
+from quadpayload import check_controller, check_plant, stages
+from quadpayload.check import ConformanceError
+
+
+@pytest.mark.parametrize("kind", stages.kinds("controller"))
+def test_every_registered_controller_conforms(kind):
+    passed = check_controller(kind)
+    assert any("batch == simulate" in p for p in passed)
+    assert any("diagnostics logged" in p for p in passed)
+
+
+@pytest.mark.parametrize("kind", stages.kinds("plant"))
+def test_every_registered_plant_conforms(kind):
+    passed = check_plant(kind)
+    assert len(passed) >= 4
+
+
+def test_the_check_fails_on_a_part_that_breaks_its_declaration(monkeypatch):
+    part = stages.get("controller", "smc_unknown")
+    # a diagnostic declared but never logged
+    bogus = (*part.diagnostics, stages.Diagnostic("made_up", 1))
+    monkeypatch.setattr(type(part), "diagnostics", bogus)
+    monkeypatch.setattr(type(part), "diagnostic_width", property(lambda self: 32))
+    with pytest.raises(ConformanceError, match="made_up"):
+        check_controller("smc_unknown", plants=("paper",))
+
+
+def test_unknown_kinds_are_refused_with_the_registered_ones():
+    with pytest.raises(KeyError, match="registered: .*nsmc"):
+        check_controller("lqr")
