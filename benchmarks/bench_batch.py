@@ -7,9 +7,10 @@ Usage::
 
 For ``paper-smc-unknown`` and ``paper-nsmc`` (3 quads, dt = 1 ms, continuous control, logs every
 0.1 s) shortened to ``--t-final`` seconds: batches of 1, 100 and 1000 copies whose payload masses
-differ (so the runs are not identical), on 1 and 2 threads. Timed: :func:`quadpayload.batch.
-simulate_batch` (assembly, the compiled integrator on a thread pool, results), best of a few
-repeats for small batches, with the CPU seconds the process got per wall second
+differ (so the runs are not identical), on 1 and 2 threads. Timed: the compiled integrator
+calls of the batch on a thread pool (:func:`quadpayload.batch.integrate_all`, bundles already
+built), best of a few repeats for small batches, with the CPU seconds the process got per wall
+second
 (``cpu``: about the thread count on an idle machine); compilation is excluded (one warm-up
 call per thread count). The thread counts alternate for ``--rounds`` rounds and each keeps its
 best, so that a change in a shared machine's speed does not masquerade as a scaling effect.
@@ -29,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from quadpayload.batch import simulate_batch
+from quadpayload.batch import BatchRun, integrate_all, simulate_batch
 from quadpayload.scenario import load_scenario
 from quadpayload.sweep import metric_row
 
@@ -43,16 +44,18 @@ def scenarios(sid: str, n_runs: int, t_final: float):
 
 
 def time_kernel(scns, threads: int, repeats: int) -> tuple[float, float]:
-    """Best wall time of the batch, and the CPU seconds the process got per wall second in
-    that call (about ``threads`` on an idle machine; less when other jobs hold the cores)."""
+    """Best wall time of the integrator calls of a batch (bundles prepared beforehand, results
+    built after: :func:`quadpayload.batch.integrate_all`), and the CPU seconds the process got
+    per wall second in that call (about ``threads`` on an idle machine)."""
     best, cpu_share = np.inf, 0.0
     for _ in range(repeats):
+        runs = [BatchRun(s) for s in scns]
         t0, c0 = time.perf_counter(), time.process_time()
-        results = simulate_batch(scns, threads=threads)
+        integrate_all(runs, threads)
         wall, cpu = time.perf_counter() - t0, time.process_time() - c0
         if wall < best:
             best, cpu_share = wall, cpu / wall
-        assert all(r.completed for r in results), "a benchmark run diverged"
+        assert all(r.outcome[0] == 0 for r in runs), "a benchmark run diverged"
     return best, cpu_share
 
 

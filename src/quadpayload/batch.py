@@ -36,24 +36,37 @@ def default_threads() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def run_one(s: Scenario, steps: int | None = None) -> Result:
-    """One whole run (or its first ``steps`` steps) in a single integrator call."""
-    start = _time.perf_counter()
-    a = assemble(s)
-    log_t, log_y, log_diag = log_buffers(a, n_log_rows(s))
-    work = a.make_work()
-    y = a.y0.copy()
-    log_idx = np.zeros(1, dtype=np.int64)
-    n_steps = s.sim.n_steps if steps is None else steps
-    code, quad, state, at = integrator(a.cacheable)(
-        y, 0.0, s.sim.dt, 0, n_steps, s.sim.sample_every, s.sim.log_every, a.loop, work,
-        a.sizes, log_t, log_y, log_diag, log_idx, True)
-    status = RunStatus() if code == L.ST_COMPLETED else \
-        RunStatus(int(code), int(quad), int(state), at * s.sim.dt)
-    k = int(log_idx[0])
-    return Result(scenario=s, time=log_t[:k], states=log_y[:k], diag=log_diag[:k],
-                  status=status, wall_time_s=_time.perf_counter() - start,
-                  theta_final=np.array(y[a.n_plant:]), columns=a.columns)
+class BatchRun:
+    """One run of a batch: its bundles and buffers (built under the GIL), then one integrator
+    call (which releases it), then its result."""
+
+    def __init__(self, s: Scenario, steps: int | None = None):
+        self.scenario = s
+        self.assembly = a = assemble(s)
+        self.logs = log_buffers(a, n_log_rows(s))
+        self.work = a.make_work()
+        self.y = a.y0.copy()
+        self.log_idx = np.zeros(1, dtype=np.int64)
+        self.n_steps = s.sim.n_steps if steps is None else steps
+        self.outcome = None
+
+    def integrate(self) -> None:
+        s, a = self.scenario, self.assembly
+        log_t, log_y, log_diag = self.logs
+        self.outcome = integrator(a.cacheable)(
+            self.y, 0.0, s.sim.dt, 0, self.n_steps, s.sim.sample_every, s.sim.log_every,
+            a.loop, self.work, a.sizes, log_t, log_y, log_diag, self.log_idx, True)
+
+    def result(self, wall_time_s: float) -> Result:
+        s, a = self.scenario, self.assembly
+        code, quad, state, at = self.outcome
+        status = RunStatus() if code == L.ST_COMPLETED else \
+            RunStatus(int(code), int(quad), int(state), at * s.sim.dt)
+        k = int(self.log_idx[0])
+        log_t, log_y, log_diag = self.logs
+        return Result(scenario=s, time=log_t[:k], states=log_y[:k], diag=log_diag[:k],
+                      status=status, wall_time_s=wall_time_s,
+                      theta_final=np.array(self.y[a.n_plant:]), columns=a.columns)
 
 
 def simulate_batch(scenarios: Sequence[Scenario], *, threads: int | None = None) -> list[Result]:
@@ -77,13 +90,19 @@ def simulate_batch(scenarios: Sequence[Scenario], *, threads: int | None = None)
     for s in scenarios:
         if _combination(s) not in warmed:
             warmed.add(_combination(s))
-            run_one(s, steps=0)
-    with ThreadPoolExecutor(max_workers=min(threads, len(scenarios))) as pool:
-        results = list(pool.map(run_one, scenarios))
+            BatchRun(s, steps=0).integrate()
+    runs = [BatchRun(s) for s in scenarios]
+    integrate_all(runs, threads)
     share = (_time.perf_counter() - start) / len(scenarios)
-    for r in results:
-        r.wall_time_s = share
-    return results
+    return [r.result(share) for r in runs]
+
+
+def integrate_all(runs: Sequence[BatchRun], threads: int) -> None:
+    """Integrate prepared runs on ``threads`` threads. Only the integrator calls run on the
+    threads (they release the GIL); the Python around them holds it, so it happens before
+    (:class:`BatchRun`) and after (:meth:`BatchRun.result`)."""
+    with ThreadPoolExecutor(max_workers=max(1, min(threads, len(runs)))) as pool:
+        list(pool.map(BatchRun.integrate, runs))
 
 
 def _combination(s: Scenario) -> tuple:

@@ -34,7 +34,7 @@ from typing import Any, ClassVar
 import numpy as np
 from numba.extending import overload
 
-from .numerics import kernel
+from .numerics import FASTMATH, kernel
 
 STAGES = ("reference", "sensors", "controller", "actuators", "plant", "environment")
 
@@ -205,6 +205,11 @@ def _unused_actuate(p, t, u_cmd, work, u):
     """Never called: the engine hands a pass-through part's input on itself."""
 
 
+# the generic functions are compiled as functions of their own (numba's IR-level inlining of an
+# overload processes the part's kernel several times over: minutes of compilation per
+# combination of parts) and marked for LLVM to inline (a call would pass every bundle by value)
+_INLINED = {"forceinline": True, "fastmath": FASTMATH, "error_model": "numpy"}
+
 _PARTS: dict[str, dict[str, Part]] = {stage: {} for stage in STAGES}
 _BY_TYPE: dict[type, Part] = {}
 
@@ -263,7 +268,7 @@ def reference(p, t, out):
     part_of(p).reference_kernel()(p, t, out)
 
 
-@overload(reference, inline="always")
+@overload(reference, jit_options=_INLINED)
 def _reference(p, t, out):
     fn = _part_of_type(p).reference_kernel()
 
@@ -276,7 +281,7 @@ def sense(p, t, y, trig, work, meas, meas_trig):
     part_of(p).sense_kernel()(p, t, y, trig, work, meas, meas_trig)
 
 
-@overload(sense)
+@overload(sense, jit_options=_INLINED)
 def _sense(p, t, y, trig, work, meas, meas_trig):
     fn = _part_of_type(p).sense_kernel()
 
@@ -291,7 +296,7 @@ def passes_through(p):
     return part_of(p).passthrough
 
 
-@overload(passes_through, inline="always")
+@overload(passes_through, jit_options=_INLINED)
 def _passes_through(p):
     value = bool(_part_of_type(p).passthrough)
 
@@ -305,7 +310,7 @@ def control(p, t, meas, trig, ref, z, work, plant, plant_work, u, z_rate):
                                               u, z_rate)
 
 
-@overload(control, inline="always")
+@overload(control, jit_options=_INLINED)
 def _control(p, t, meas, trig, ref, z, work, plant, plant_work, u, z_rate):
     fn = _part_of_type(p).control_kernel(_part_of_type(plant))
 
@@ -319,7 +324,7 @@ def controller_diagnostics(p, t, y, trig, ref, z, work, plant, plant_work, u, ou
                                                   plant_work, u, out)
 
 
-@overload(controller_diagnostics)
+@overload(controller_diagnostics, jit_options=_INLINED)
 def _controller_diagnostics(p, t, y, trig, ref, z, work, plant, plant_work, u, out):
     fn = _part_of_type(p).diagnostics_kernel(_part_of_type(plant))
 
@@ -332,7 +337,7 @@ def actuate(p, t, u_cmd, work, u):
     part_of(p).actuate_kernel()(p, t, u_cmd, work, u)
 
 
-@overload(actuate)
+@overload(actuate, jit_options=_INLINED)
 def _actuate(p, t, u_cmd, work, u):
     fn = _part_of_type(p).actuate_kernel()
 
@@ -345,7 +350,7 @@ def plant_prepare(p, y, work):
     part_of(p).prepare_kernel()(p, y, work)
 
 
-@overload(plant_prepare)
+@overload(plant_prepare, jit_options=_INLINED)
 def _plant_prepare(p, y, work):
     fn = _part_of_type(p).prepare_kernel()
 
@@ -358,7 +363,7 @@ def plant_forces(p, t, y, u, work):
     part_of(p).forces_kernel()(p, t, y, u, work)
 
 
-@overload(plant_forces)
+@overload(plant_forces, jit_options=_INLINED)
 def _plant_forces(p, t, y, u, work):
     fn = _part_of_type(p).forces_kernel()
 
@@ -371,7 +376,7 @@ def plant_derivative(p, env, t, y, u, work, dy):
     part_of(p).derivative_kernel()(p, env, t, y, u, work, dy)
 
 
-@overload(plant_derivative, inline="always")
+@overload(plant_derivative, jit_options=_INLINED)
 def _plant_derivative(p, env, t, y, u, work, dy):
     fn = _part_of_type(p).derivative_kernel()
 
@@ -384,7 +389,7 @@ def plant_diagnostics(p, y, u, work, out):
     part_of(p).diagnostics_kernel()(p, y, u, work, out)
 
 
-@overload(plant_diagnostics)
+@overload(plant_diagnostics, jit_options=_INLINED)
 def _plant_diagnostics(p, y, u, work, out):
     fn = _part_of_type(p).diagnostics_kernel()
 
@@ -397,7 +402,7 @@ def environment_forces(p, t, y, fext, payload_force):
     part_of(p).forces_kernel()(p, t, y, fext, payload_force)
 
 
-@overload(environment_forces)
+@overload(environment_forces, jit_options=_INLINED)
 def _environment_forces(p, t, y, fext, payload_force):
     fn = _part_of_type(p).forces_kernel()
 
