@@ -1,9 +1,5 @@
-"""Batch kernel: one run of a batch equals one simulate() of the same scenario.
-
-To rounding, not bit for bit: the batch kernel links its own copy of the RK4 kernel, which LLVM
-optimises separately, and a fast-math sum may be reassociated differently in the two copies.
-They agreed bit for bit in every run we checked but two (both right after a cold compile).
-"""
+"""Batch runs: one run of a batch equals one simulate() of the same scenario, bit for bit (both
+call the same compiled integrator; the batch runs it on a thread pool)."""
 
 from __future__ import annotations
 
@@ -44,14 +40,14 @@ def pairs():
     return [(simulate(s), b) for s, b in zip(scenarios, batch, strict=True)]
 
 
-def test_batch_equals_simulate(pairs):
+def test_batch_equals_simulate_bit_for_bit(pairs):
     for single, batched in pairs:
         name = single.scenario.name
         assert np.array_equal(single.time, batched.time), name
         assert single.status == batched.status, name or single.status
         for field in ("states", "diag", "theta_final"):
-            np.testing.assert_allclose(getattr(batched, field), getattr(single, field),
-                                       rtol=1e-12, atol=1e-12, err_msg=f"{name}: {field}")
+            assert np.array_equal(getattr(batched, field), getattr(single, field)), \
+                f"{name}: {field}"
 
 
 def test_batch_records_divergence(pairs):
