@@ -1,4 +1,5 @@
-"""Metrics of SPEC §8, pure functions of a result dataset.
+"""Metrics of SPEC §8, pure functions of a result dataset (an ``xarray.Dataset`` or any mapping
+of the same variables to objects with ``.values``, with ``.attrs``).
 
 Per quad and axis: steady error (mean e over the last ``steady_window`` s), RMS error over the
 whole run and after ``transient`` s; per input: peak |u|, steady |u| (mean over the last window),
@@ -10,7 +11,6 @@ distance between two quads and between a quad and the payload.
 from __future__ import annotations
 
 import numpy as np
-import xarray as xr
 
 AXES = ("x", "y", "z")
 INPUTS = ("u1", "u2", "u3", "u4")
@@ -47,7 +47,7 @@ def min_pairwise_distance(positions: np.ndarray) -> float:
     return float(dist.min())
 
 
-def compute_metrics(ds: xr.Dataset, *, steady_window: float = 20.0, transient: float = 20.0,
+def compute_metrics(ds, *, steady_window: float = 20.0, transient: float = 20.0,
                     hf_cutoff: float = 5.0) -> dict:
     """Metrics of a result dataset (see module docstring); JSON-ready."""
     time = ds["time"].values

@@ -204,7 +204,7 @@ def run_task(spec: RunSpec, scenario, out_dir: str, formats: Sequence[str]) -> d
     try:
         result = simulate(scenario)
         ds = result.to_dataset()
-        result.save(out / spec.run_id, ds)
+        result.save(out / spec.run_id)
         metrics = json.loads((out / spec.run_id / "metrics.json").read_text())
         record.update(status=ds.attrs["status"], message=ds.attrs["status_message"],
                       status_time_s=float(ds.attrs["status_time_s"]),

@@ -9,7 +9,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import xarray as xr
 
 from . import layout as L
 from .config import Scenario
@@ -120,24 +119,90 @@ class Result:
 
         return self.diag[:, :, D_REF:D_REF + L.NREF]
 
-    def to_dataset(self) -> xr.Dataset:
+    def to_dataset(self):
+        """The run as an ``xarray.Dataset`` (variables, coordinates, units, metadata)."""
         return to_dataset(self)
 
     def metrics(self) -> dict:
-        return compute_metrics(self.to_dataset())
+        return compute_metrics(Content(self))
 
-    def save(self, out_dir: str | Path, ds: xr.Dataset | None = None) -> tuple[Path, Path]:
-        """Write ``result.nc`` and ``metrics.json`` into ``out_dir`` (atomically); ``ds`` is
-        this result's :meth:`to_dataset`, when the caller already has it."""
-        ds = self.to_dataset() if ds is None else ds
+    def save(self, out_dir: str | Path) -> tuple[Path, Path]:
+        """Write ``result.nc`` (NetCDF4, the variables of :meth:`to_dataset`) and
+        ``metrics.json`` into ``out_dir``, each atomically. Written with netCDF4 directly: the
+        xarray stack (with pandas and dask) costs more than a short run."""
+        content = Content(self)
         out_dir = Path(out_dir)
-        nc = atomic_write(out_dir / "result.nc", lambda p: ds.to_netcdf(p, engine="netcdf4"))
+        nc = atomic_write(out_dir / "result.nc", lambda p: write_netcdf(p, content))
         mj = atomic_write_text(out_dir / "metrics.json",
-                               json.dumps(compute_metrics(ds), indent=2) + "\n")
+                               json.dumps(compute_metrics(content), indent=2) + "\n")
         return nc, mj
 
 
-def to_dataset(r: Result) -> xr.Dataset:
+class _Values:
+    __slots__ = ("values",)
+
+    def __init__(self, values):
+        self.values = values
+
+
+class Content:
+    """A run's dataset as plain arrays: ``data`` (name -> (dims, values, attrs)), ``coords``
+    (name -> values, or (dims, values, attrs)) and ``attrs``; ``content[name].values`` reads
+    like a dataset's, for :func:`~quadpayload.metrics.compute_metrics`."""
+
+    def __init__(self, r: Result):
+        self.data, self.coords, self.attrs = dataset_content(r)
+
+    def __getitem__(self, name):
+        if name in self.data:
+            return _Values(self.data[name][1])
+        c = self.coords[name]
+        return _Values(c[1] if isinstance(c, tuple) else np.asarray(c))
+
+    def __contains__(self, name) -> bool:
+        return name in self.data or name in self.coords
+
+
+def write_netcdf(path: Path, content: Content) -> None:
+    """``content`` as a NetCDF4 file that ``xarray.open_dataset`` reads back as
+    :func:`to_dataset` gives it."""
+    import netCDF4
+
+    with netCDF4.Dataset(path, "w", format="NETCDF4") as nc:
+        for name, c in content.coords.items():
+            dims, values, attrs = c if isinstance(c, tuple) else ((name,), c, {})
+            dims = (dims,) if isinstance(dims, str) else dims
+            values = np.asarray(values)
+            nc.createDimension(name, values.shape[0])
+            _variable(nc, name, dims, values, attrs)
+        for name, (dims, values, attrs) in content.data.items():
+            _variable(nc, name, dims, np.asarray(values), attrs)
+        nc.setncatts({k: v for k, v in content.attrs.items()})
+
+
+def _variable(nc, name: str, dims: tuple, values: np.ndarray, attrs: dict) -> None:
+    if values.dtype.kind in "US":
+        var = nc.createVariable(name, str, dims)
+        for i, v in enumerate(values):
+            var[i] = str(v)
+    else:
+        fill = {"fill_value": np.nan} if values.dtype.kind == "f" else {}
+        var = nc.createVariable(name, values.dtype, dims, **fill)
+        var[...] = values
+    if attrs:
+        var.setncatts(attrs)
+
+
+def to_dataset(r: Result):
+    """The ``xarray.Dataset`` of a run (see :class:`Content`)."""
+    import xarray as xr
+
+    data, coords, attrs = dataset_content(r)
+    return xr.Dataset(data_vars=data, coords=coords, attrs=attrs)
+
+
+def dataset_content(r: Result) -> tuple[dict, dict, dict]:
+    """Variables (name -> (dims, values, attrs)), coordinates and metadata of a run."""
     from .scenario import scenario_yaml
 
     n = r.scenario.formation.n
@@ -188,29 +253,27 @@ def to_dataset(r: Result) -> xr.Dataset:
     payload_d[:, 2] -= s.cable.length * np.cos(s.formation.alpha)
     data["payload_position_d"] = (("time", "axis"), payload_d,
                                   {"units": "m", "long_name": "desired payload position"})
-    ds = xr.Dataset(
-        data_vars=data,
-        coords=coords,
-        attrs={
-            "title": f"quadpayload run: {s.name}",
-            "scenario_name": s.name,
-            "scenario": scenario_yaml(s),
-            "seed": s.sim.seed,
-            "package_version": package_version(),
-            "plant": s.plant.model,
-            "controller": s.controller.kind,
-            "status": "completed" if r.completed else "diverged",
-            "status_code": r.status.code,
-            "status_message": r.message,
-            "status_time_s": r.status.time,
-            "wall_time_s": r.wall_time_s,
-            "conventions": "world frame z up; error = desired - actual; SI units; quad 1 leads",
-        },
-    )
-    return ds
+    attrs = {
+        "title": f"quadpayload run: {s.name}",
+        "scenario_name": s.name,
+        "scenario": scenario_yaml(s),
+        "seed": s.sim.seed,
+        "package_version": package_version(),
+        "plant": s.plant.model,
+        "controller": s.controller.kind,
+        "status": "completed" if r.completed else "diverged",
+        "status_code": r.status.code,
+        "status_message": r.message,
+        "status_time_s": r.status.time,
+        "wall_time_s": r.wall_time_s,
+        "conventions": "world frame z up; error = desired - actual; SI units; quad 1 leads",
+    }
+    return data, coords, attrs
 
 
-def load_result(path: str | Path) -> xr.Dataset:
+def load_result(path: str | Path):
     """Open a ``result.nc`` written by :meth:`Result.save` (loaded into memory)."""
+    import xarray as xr
+
     with xr.open_dataset(path, engine="netcdf4") as ds:
         return ds.load()
