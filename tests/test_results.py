@@ -1,0 +1,34 @@
+"""result.nc and metrics.json: written with netCDF4 directly from the run's arrays, read back by
+xarray as exactly the run's dataset."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from quadpayload import load_result, load_scenario, simulate
+from quadpayload.metrics import compute_metrics
+
+
+@pytest.mark.parametrize("sid", ["cable-nsmc", "paper-smc-unknown"])
+def test_saved_result_reads_back_as_the_dataset(sid, tmp_path):
+    r = simulate(load_scenario(sid, {"sim.t_final": 0.5}))
+    nc, mj = r.save(tmp_path)
+    ds = r.to_dataset()
+    xr.testing.assert_identical(load_result(nc), ds)
+    assert json.loads(mj.read_text()) == json.loads(json.dumps(compute_metrics(ds)))
+    assert r.metrics() == compute_metrics(ds)
+
+
+def test_logged_names_the_declared_diagnostics():
+    r = simulate(load_scenario("cable-smc-known", {"sim.t_final": 0.2}))
+    names = [d.name for d, _ in r.columns]
+    assert names[0] == "u" and "tension" in names and "s" in names
+    assert r.logged("tension").shape == (r.time.size, 3)
+    assert r.logged("s").shape == (r.time.size, 3, 4)
+    np.testing.assert_array_equal(r.logged("u"), r.to_dataset()["u"].values)
+    with pytest.raises(KeyError, match="not logged"):
+        r.logged("theta_dot")
