@@ -101,8 +101,21 @@ def integrate_all(runs: Sequence[BatchRun], threads: int) -> None:
     """Integrate prepared runs on ``threads`` threads. Only the integrator calls run on the
     threads (they release the GIL); the Python around them holds it, so it happens before
     (:class:`BatchRun`) and after (:meth:`BatchRun.result`)."""
-    with ThreadPoolExecutor(max_workers=max(1, min(threads, len(runs)))) as pool:
-        list(pool.map(BatchRun.integrate, runs))
+    threads = max(1, min(threads, len(runs)))
+    if threads == 1:
+        for r in runs:
+            r.integrate()
+        return
+    # one contiguous share of the runs per thread (a static schedule, as numba's prange)
+    shares = [runs[k * len(runs) // threads:(k + 1) * len(runs) // threads]
+              for k in range(threads)]
+    with ThreadPoolExecutor(max_workers=threads) as pool:
+        list(pool.map(_integrate_share, shares))
+
+
+def _integrate_share(share: Sequence[BatchRun]) -> None:
+    for r in share:
+        r.integrate()
 
 
 def _combination(s: Scenario) -> tuple:
