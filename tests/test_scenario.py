@@ -229,3 +229,17 @@ def test_show_output_round_trips(tmp_path, sid):
 def test_dict_source_with_extends():
     scenario = load_scenario({"extends": "paper-nsmc", "controller": {"k_n": 0.05}})
     assert scenario.controller.kind == "nsmc" and scenario.controller.k_n == 0.05
+
+
+def test_each_controller_kind_has_its_own_section():
+    # keys of another registered controller are dropped when the kind changes (a sweep over
+    # controllers starts from one base); keys no controller has are refused
+    s = load_scenario("paper-smc-unknown", {"controller.kind": "nsmc",
+                                            "controller.hidden_units": 7})
+    assert s.controller.kind == "nsmc" and s.controller.hidden_units == 7
+    assert not hasattr(s.controller, "switching")
+    assert load_scenario("paper-smc-unknown").controller.kappa == 0.5
+    with pytest.raises(ScenarioError, match="controller.hidden_unit"):
+        load_scenario("paper-nsmc", {"controller.hidden_unit": 7})
+    with pytest.raises(ScenarioError, match="controller.kind: 'lqr' is not a registered"):
+        load_scenario("paper-nsmc", {"controller.kind": "lqr"})

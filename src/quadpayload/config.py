@@ -8,7 +8,7 @@ the field's dotted name and the allowed range instead of deep inside a kernel.
 from __future__ import annotations
 
 import math
-from typing import Annotated, Literal, Union
+from typing import Annotated, ClassVar, Literal, Union
 
 from pydantic import (
     BaseModel,
@@ -165,7 +165,20 @@ def _registered(stage: str, kind: str) -> str:
     return kind
 
 
-class PlantConfig(Section):
+class _StageChoice(Section):
+    """A section whose ``model`` names a registered part of ``stage`` (stages.py)."""
+
+    stage: ClassVar[str] = ""
+    model: str
+
+    @field_validator("model")
+    @classmethod
+    def _known(cls, value):
+        return _registered(cls.stage, value)
+
+
+class PlantConfig(_StageChoice):
+    stage = "plant"
     model: str = Field(
         "paper", description="paper: P1, eq. 8; cable: P2, the physical cable plant")
     y_sign: Literal["rotation", "paper"] = Field(
@@ -173,43 +186,26 @@ class PlantConfig(Section):
     omega_r: Literal["zero", "rotors"] = Field("zero", description="R3")
     force_mapping: Literal["channel", "literal"] = Field("channel", description="R5 (P1)")
 
-    @field_validator("model")
-    @classmethod
-    def _known(cls, value):
-        return _registered("plant", value)
 
-
-class SensorsConfig(Section):
+class SensorsConfig(_StageChoice):
     """What the controller sees (``ideal``: the true state)."""
 
+    stage = "sensors"
     model: str = Field("ideal", description="a registered sensors part")
 
-    @field_validator("model")
-    @classmethod
-    def _known(cls, value):
-        return _registered("sensors", value)
 
-
-class ActuatorsConfig(Section):
+class ActuatorsConfig(_StageChoice):
     """From commanded to applied inputs (``ideal``: u passed through)."""
 
+    stage = "actuators"
     model: str = Field("ideal", description="a registered actuators part")
 
-    @field_validator("model")
-    @classmethod
-    def _known(cls, value):
-        return _registered("actuators", value)
 
-
-class EnvironmentConfig(Section):
+class EnvironmentConfig(_StageChoice):
     """Forces of the surroundings on the quads and the payload (``none``: still air)."""
 
+    stage = "environment"
     model: str = Field("none", description="a registered environment part")
-
-    @field_validator("model")
-    @classmethod
-    def _known(cls, value):
-        return _registered("environment", value)
 
 
 class ControllerSection(Section):

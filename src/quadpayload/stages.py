@@ -21,9 +21,11 @@ instance with :func:`register`. A part declares, in one place:
 
 The engine calls the *generic* stage functions below (:func:`control`, :func:`plant_derivative`,
 ...). Each one is a numba ``overload`` that looks up the part by the type of its parameter bundle
-at compile time and inlines that part's kernel: no integer codes, no if-chains, and the engine
-imports no concrete part. Called from Python (or with ``NUMBA_DISABLE_JIT=1``), the same generic
-functions dispatch on the bundle's class at run time and call the same kernels.
+at compile time and calls that part's kernel: no integer codes, no if-chains, and the engine
+imports no concrete part. The overloads compile as functions of their own that LLVM must inline
+(``forceinline``), so the hot loop passes no bundle by value. Called from Python (or with
+``NUMBA_DISABLE_JIT=1``), the same generic functions dispatch on the bundle's class at run time
+and call the same kernels.
 """
 
 from __future__ import annotations
