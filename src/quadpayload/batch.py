@@ -78,6 +78,10 @@ def simulate_batch(scenarios: Sequence[Scenario], *, threads: int | None = None)
     is the batch's wall time divided by the number of runs.
     """
     start = _time.perf_counter()
+    wrong = [i for i, s in enumerate(scenarios) if not isinstance(s, Scenario)]
+    if wrong:
+        raise TypeError(f"simulate_batch takes validated Scenarios; item {wrong[0]} is a "
+                        f"{type(scenarios[wrong[0]]).__name__}")
     bad = [i for i, s in enumerate(scenarios) if s.sim.integrator != "rk4"]
     if bad:
         raise ValueError(f"batch runs need sim.integrator = rk4 (scenario {bad[0]} has "

@@ -2,7 +2,8 @@
 
 Exit codes: 0 success; 1 the simulation diverged (its files are still written); 2 bad input
 (an invalid scenario, a bad argument, an unwritable output folder), with one line on stderr
-that starts ``quadpayload: error:``; 130 interrupted.
+that starts ``quadpayload: error:``; 3 an internal error (a bug: one line, the traceback in a
+log file, or shown with ``quadpayload --debug``); 130 interrupted.
 
 Adding a command (``reproduce``, ``plot``, ``export``, ``sweep``) takes two small functions and
 one registration, in this module or in another one imported before :func:`main` runs::
@@ -36,7 +37,7 @@ from typing import Any, NoReturn
 # command imports what it needs (pydantic, numba, xarray, matplotlib, ...) in its ``_cmd_*``.
 
 PROG = "quadpayload"
-EXIT_OK, EXIT_DIVERGED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
+EXIT_OK, EXIT_DIVERGED, EXIT_USAGE, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 
 
 class CliError(Exception):
@@ -77,6 +78,13 @@ def _usage_errors() -> tuple[type[Exception], ...]:
     return (CliError,) if scenario is None else (scenario.ScenarioError, CliError)
 
 
+def _out_path(text: str) -> Path:
+    """An ``--out`` path; an empty one (which would mean the current folder) is refused."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("an empty path; name the output folder")
+    return Path(text)
+
+
 def one_line(message: str) -> str:
     """A possibly multi-line message (e.g. a :class:`ScenarioError`) as one line."""
     return "; ".join(part.strip() for part in str(message).splitlines() if part.strip())
@@ -112,7 +120,7 @@ def _add_run(commands) -> None:
                             description="Simulate one scenario; write result.nc and metrics.json "
                                         "into --out. Exit code 1 if the run diverged.")
     add_scenario_arguments(p)
-    p.add_argument("--out", required=True, metavar="DIR", type=Path,
+    p.add_argument("--out", required=True, metavar="DIR", type=_out_path,
                    help="folder for result.nc and metrics.json (created if missing)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_run)
@@ -211,6 +219,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog=PROG, description="N quadrotors carrying a suspended payload: "
                                             "simulate the paper's controllers and a cable plant.")
     parser.add_argument("--version", action=_VersionAction)
+    parser.add_argument("--debug", action="store_true",
+                        help="show the traceback of an internal error instead of a log file")
     commands = parser.add_subparsers(title="commands", dest="command", metavar="COMMAND",
                                      parser_class=_Parser)
     for adder in _COMMANDS:
@@ -240,6 +250,23 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:  # e.g. 'quadpayload show ... | head'
         sys.stderr.close()
         return EXIT_OK
+    except Exception as exc:  # not bad input, not a divergence: a bug
+        if "--debug" in (sys.argv[1:] if argv is None else argv):
+            raise
+        return _internal_error(exc)
+
+
+def _internal_error(exc: Exception) -> int:
+    """One line naming the error as a bug; the traceback goes to a log file."""
+    import tempfile
+    import traceback
+
+    fd, log = tempfile.mkstemp(prefix="quadpayload-error-", suffix=".log")
+    with os.fdopen(fd, "w") as fh:
+        traceback.print_exception(exc, file=fh)
+    print(f"{PROG}: internal error (a bug, please report it): {type(exc).__name__}: "
+          f"{one_line(str(exc))[:200]}; traceback in {log}", file=sys.stderr)
+    return EXIT_INTERNAL
 
 
 def _command_names(parser: argparse.ArgumentParser) -> list[str]:
@@ -290,7 +317,7 @@ def _add_reproduce(commands) -> None:
                     "Writes DIR/<run>/result.nc + metrics.json, DIR/figures/, DIR/summary.csv, "
                     "DIR/report.md and a self-contained DIR/report.html, and prints the "
                     "summary. Diverged runs are reported, not errors (exit code 0).")
-    p.add_argument("--out", required=True, metavar="DIR", type=Path, help="output folder")
+    p.add_argument("--out", required=True, metavar="DIR", type=_out_path, help="output folder")
     p.add_argument("--no-cable", action="store_true", help="skip the cable-plant (P2) runs")
     p.add_argument("--literal", action="store_true",
                    help="add the paper-literal variants (R7, R14, R13, R2, R5)")
@@ -357,7 +384,7 @@ def _add_plot(commands) -> None:
                                         "cable tensions) as PNG and PDF into --out.")
     p.add_argument("result", metavar="RESULT.nc", type=Path, help="a result.nc of 'run' or "
                                                                   "'reproduce'")
-    p.add_argument("--out", required=True, metavar="DIR", type=Path, help="output folder")
+    p.add_argument("--out", required=True, metavar="DIR", type=_out_path, help="output folder")
     p.add_argument("--formats", type=_formats, default=("png", "pdf"), metavar="LIST",
                    help="comma-separated subset of png, pdf, svg (default: png,pdf)")
     p.add_argument("--prefix", default=None, help="file name prefix (default: the run's name)")
@@ -370,15 +397,17 @@ def _open_result(path: Path):
     if not path.is_file():
         raise CliError(f"{path}: no such file")
     try:
-        return load_result(path)
+        ds = load_result(path)
     except Exception as exc:  # not a NetCDF file, or not one of ours
         raise CliError(f"{path}: cannot read the result: {exc}") from None
+    missing = [v for v in ("time", "position", "position_error", "u") if v not in ds]
+    if missing or "scenario" not in ds.attrs:
+        raise CliError(f"{path}: not a quadpayload result (no {(missing or ['scenario'])[0]})")
+    return ds
 
 
 def _cmd_plot(args: argparse.Namespace) -> int:
     ds = _open_result(args.result)
-    if "position_error" not in ds:
-        raise CliError(f"{args.result}: not a quadpayload result (no position_error)")
     from .plots import write_run_figures
 
     try:
@@ -399,7 +428,7 @@ def _add_export(commands) -> None:
                                         "variables.csv and scenario.yaml.")
     p.add_argument("result", metavar="RESULT.nc", type=Path)
     p.add_argument("--format", required=True, choices=("mat", "csv"))
-    p.add_argument("--out", default=None, metavar="PATH", type=Path,
+    p.add_argument("--out", default=None, metavar="PATH", type=_out_path,
                    help="the .mat file, or the csv folder (default: beside RESULT.nc: "
                         "result.mat or result_csv/)")
     p.set_defaults(func=_cmd_export)
@@ -436,7 +465,7 @@ def _add_sweep(commands) -> None:
                     "median and 95th percentile of each headline metric per controller. "
                     "Diverged runs are rows with their status (exit code 0).")
     p.add_argument("sweep", metavar="SWEEP.yaml", type=Path, help="the sweep file")
-    p.add_argument("--out", metavar="DIR", type=Path, default=None,
+    p.add_argument("--out", metavar="DIR", type=_out_path, default=None,
                    help="output folder (required unless --show-run)")
     p.add_argument("--scheduler", metavar="ADDRESS", default=None,
                    help="Dask scheduler address, e.g. tcp://host:8786 (default: in-process)")

@@ -22,13 +22,26 @@ from pydantic import (
     model_validator,
 )
 
-PositiveFloat = Annotated[float, Field(gt=0.0)]
-NonNegFloat = Annotated[float, Field(ge=0.0)]
-Vec3 = tuple[float, float, float]
+
+def _not_bool(value):
+    # pydantic's lax mode reads true/false as 1.0/0.0; a boolean where a number is meant is a
+    # mistake, not a value
+    if isinstance(value, bool):
+        raise ValueError(f"a number is expected, got the boolean {str(value).lower()}")
+    return value
+
+
+Number = Annotated[float, BeforeValidator(_not_bool)]
+Integer = Annotated[int, BeforeValidator(_not_bool)]
+PositiveFloat = Annotated[Number, Field(gt=0.0)]
+NonNegFloat = Annotated[Number, Field(ge=0.0)]
+Vec3 = tuple[Number, Number, Number]
 
 
 class Section(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    """A configuration section: unknown keys, and inf or NaN anywhere, are refused."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 class QuadrotorParams(Section):
@@ -87,15 +100,15 @@ class GroundParams(Section):
 
 
 class FormationParams(Section):
-    n: int = Field(3, ge=2, description="number of quads N")
-    alpha: float = Field(math.pi / 6, gt=0.0, lt=math.pi / 2,
+    n: Integer = Field(3, ge=2, description="number of quads N")
+    alpha: Number = Field(math.pi / 6, gt=0.0, lt=math.pi / 2,
                          description="design cable angle alpha^d from the vertical [rad]")
-    beta_leader: float = Field(math.pi / 2, description="leader azimuth beta_L^d [rad]")
+    beta_leader: Number = Field(math.pi / 2, description="leader azimuth beta_L^d [rad]")
 
 
 class _Yaw(Section):
-    yaw: float = Field(0.5, description="desired yaw psi_d at t = 0 [rad]")
-    yaw_rate: float = Field(0.0, description="[rad/s]")
+    yaw: Number = Field(0.5, description="desired yaw psi_d at t = 0 [rad]")
+    yaw_rate: Number = Field(0.0, description="[rad/s]")
 
 
 class RampLeader(_Yaw):
@@ -113,17 +126,17 @@ class HoverLeader(_Yaw):
 
 class CircleLeader(_Yaw):
     kind: Literal["circle"]
-    center: tuple[float, float] = Field((0.0, 0.0), description="[m]")
-    altitude: float = Field(8.0, description="[m]")
+    center: tuple[Number, Number] = Field((0.0, 0.0), description="[m]")
+    altitude: Number = Field(8.0, description="[m]")
     radius: PositiveFloat = Field(5.0, description="[m]")
-    angular_rate: float = Field(0.2, description="[rad/s]")
-    phase: float = Field(0.0, description="[rad]")
+    angular_rate: Number = Field(0.2, description="[rad/s]")
+    phase: Number = Field(0.0, description="[rad]")
 
 
 class Waypoint(Section):
     t: NonNegFloat = Field(description="arrival time [s]")
     position: Vec3 = Field(description="[m]")
-    yaw: float = Field(0.5, description="[rad]")
+    yaw: Number = Field(0.5, description="[rad]")
 
 
 class WaypointsLeader(Section):
@@ -220,7 +233,8 @@ class ControllerSection(Section):
 
     kind: str
 
-    model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False,
+                              populate_by_name=True)
 
 
 _CONTROLLER_SECTIONS: dict[str, type[ControllerSection]] = {}
@@ -284,7 +298,7 @@ class SimConfig(Section):
         "continuous", description="controller in every stage, or zero-order hold at control_rate")
     control_rate: PositiveFloat = Field(1000.0, description="[Hz], sampled control only")
     log_interval: PositiveFloat = Field(0.01, description="[s], a multiple of dt")
-    seed: int = Field(0, ge=0, description="seeds the network's hidden weights")
+    seed: Integer = Field(0, ge=0, description="seeds the network's hidden weights")
     max_step: PositiveFloat = Field(0.01, description="RK45 step bound [s]")
     rtol: PositiveFloat = Field(1e-7, description="RK45")
     atol: PositiveFloat = Field(1e-9, description="RK45")
@@ -334,7 +348,7 @@ class InitialState(Section):
 
     quad_positions: list[Vec3] | None = Field(
         [(0.0, 5.0, 0.0), (-3.0, 3.5, 0.0), (2.0, 2.0, 0.0)])
-    quad_yaw: float = Field(0.0, description="initial yaw of every quad [rad]")
+    quad_yaw: Number = Field(0.0, description="initial yaw of every quad [rad]")
     payload_position: Vec3 | None = None
 
 

@@ -15,6 +15,7 @@ import yaml
 from pydantic import BaseModel, ValidationError
 
 from .config import ControllerSection, Scenario, controller_sections
+from .yamlio import load_yaml
 
 
 class ScenarioError(ValueError):
@@ -29,7 +30,7 @@ def shipped_ids() -> list[str]:
 
 def _read_yaml(text: str, origin: str) -> dict[str, Any]:
     try:
-        data = yaml.safe_load(text)
+        data = load_yaml(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
@@ -167,12 +168,14 @@ def _form(tag: str) -> str:
     if tag.startswith(("tuple[", "list[")):
         depth, items = 0, 1
         for ch in tag[tag.index("[") + 1:-1]:
-            depth += ch == "["
-            depth -= ch == "]"
+            depth += ch in "[("
+            depth -= ch in "])"
             items += ch == "," and depth == 0
         if tag.startswith("list[") or tag.endswith("...]"):
             return "a list"
         return f"a list of {items}"
+    if tag.startswith("function-"):  # a validated type: name the type it wraps
+        tag = tag.rstrip("]").rsplit(" ", 1)[-1].rsplit("[", 1)[-1]
     names = {"float": "a number", "int": "an integer", "str": "a string", "bool": "true/false",
              "none": "null"}
     return names.get(tag.removeprefix("constrained-"), tag)
@@ -232,6 +235,13 @@ def load_scenario(source: str | Path | dict, overrides: dict[str, Any] | None = 
     source : shipped id (``quadpayload scenarios``), path to a YAML file, or a mapping.
     overrides : dotted keys to values, e.g. ``{"controller.kind": "nsmc", "sim.t_final": 10}``.
     """
+    if not isinstance(source, (str, Path, dict)):
+        raise ScenarioError(f"a scenario is a shipped id, a YAML path or a mapping, got "
+                            f"{type(source).__name__}")
+    if overrides is not None and not (isinstance(overrides, dict)
+                                      and all(isinstance(k, str) for k in overrides)):
+        raise ScenarioError("overrides: a mapping of dotted keys (str) to values, e.g. "
+                            "{'sim.t_final': 10}")
     if isinstance(source, dict):
         data, origin = copy.deepcopy(source), "scenario"
         base = data.pop("extends", None)

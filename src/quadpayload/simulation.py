@@ -105,6 +105,9 @@ def simulate(scenario: Scenario, *, progress: bool = False) -> Result:
     Returns a :class:`~quadpayload.results.Result`; a diverged run is a result with its status
     (which quad, which state, when), never an exception and never NaNs.
     """
+    if not isinstance(scenario, Scenario):
+        raise TypeError(f"simulate takes a validated Scenario (quadpayload.load_scenario), got "
+                        f"{type(scenario).__name__}")
     start = _time.perf_counter()
     a = assemble(scenario)
     if scenario.sim.integrator == "rk4":

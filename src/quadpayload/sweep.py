@@ -54,6 +54,7 @@ from pydantic import (
 from .config import Scenario
 from .metrics import compute_metrics, headline
 from .scenario import ScenarioError, load_scenario, scenario_yaml, validate
+from .yamlio import load_yaml
 
 CONTROLLERS = ("smc_known", "smc_unknown", "nsmc")
 STATUS_COMPLETED, STATUS_DIVERGED, STATUS_INVALID = "completed", "diverged", "invalid"
@@ -471,7 +472,7 @@ def load_sweep(path: str | Path) -> SweepPlan:
     if not path.is_file():
         raise SweepError(f"{path}: no such sweep file")
     try:
-        data = yaml.safe_load(path.read_text())
+        data = load_yaml(path.read_text())
     except yaml.YAMLError as exc:
         raise SweepError(f"{path}: YAML syntax error: {exc}") from None
     except (OSError, UnicodeDecodeError) as exc:

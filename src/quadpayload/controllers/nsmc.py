@@ -11,7 +11,7 @@ import numpy as np
 from pydantic import Field
 
 from .. import layout as L
-from ..config import NonNegFloat, PositiveFloat, Section
+from ..config import Integer, NonNegFloat, PositiveFloat, Section
 from ..numerics import kernel
 from ..plants.quadrotor import affine_terms
 from ..stages import Controller, register
@@ -49,7 +49,7 @@ class NSMCConfig(SurfaceControllerConfig):
     """``controller.kind: nsmc``."""
 
     kind: Literal["nsmc"] = "nsmc"
-    hidden_units: int = Field(20, ge=1, le=4096, description="h")
+    hidden_units: Integer = Field(20, ge=1, le=4096, description="h")
     gamma: PositiveFloat = Field(1.0, description="adaptation gain")
     k_n: NonNegFloat = Field(0.01, description="sigma-modification leakage")
     adaptation_sign: Literal["lyapunov", "paper"] = Field("lyapunov", description="R14")

@@ -18,7 +18,14 @@ import numpy as np
 from pydantic import Field
 
 from .. import layout as L
-from ..config import ControllerSection, NominalParams, NonNegFloat, PositiveFloat, Section
+from ..config import (
+    ControllerSection,
+    NominalParams,
+    NonNegFloat,
+    Number,
+    PositiveFloat,
+    Section,
+)
 from ..numerics import kernel
 from ..plants.quadrotor import affine_terms, omega_r, quad_params
 from ..stages import Diagnostic
@@ -31,20 +38,21 @@ EpsLike = NonNegFloat | tuple[NonNegFloat, NonNegFloat, NonNegFloat, NonNegFloat
 
 class SurfaceGains(Section):
     """Overrides of the surface coefficients of eq. 13 (left out: a11 = a12 = a41 = a42 = 2 as
-    in section 4; a21..a24, a31..a34 from lambda by SPEC R8)."""
+    in section 4; a21..a24, a31..a34 from lambda by SPEC R8). a11, a12, a41, a42 must be > 0:
+    on s1 = 0 (s4 = 0) the error obeys e' = -(a12/a11) e, and u1, u4 divide by a11, a41."""
 
-    a11: float | None = None
-    a12: float | None = None
-    a21: float | None = None
-    a22: float | None = None
-    a23: float | None = None
-    a24: float | None = None
-    a31: float | None = None
-    a32: float | None = None
-    a33: float | None = None
-    a34: float | None = None
-    a41: float | None = None
-    a42: float | None = None
+    a11: PositiveFloat | None = None
+    a12: PositiveFloat | None = None
+    a21: Number | None = None
+    a22: Number | None = None
+    a23: Number | None = None
+    a24: Number | None = None
+    a31: Number | None = None
+    a32: Number | None = None
+    a33: Number | None = None
+    a34: Number | None = None
+    a41: PositiveFloat | None = None
+    a42: PositiveFloat | None = None
 
 
 class SurfaceControllerConfig(ControllerSection):
