@@ -4,7 +4,7 @@ Usage::
 
     python benchmarks/bench_ab.py --base HEAD~1                 # 7 rounds of the 120 s paper runs
     python benchmarks/bench_ab.py --base main --quick           # 3 rounds, a smoke run
-    python benchmarks/bench_ab.py --base v0.1 --keep-venv /tmp/venv-ab --batch
+    python benchmarks/bench_ab.py --base v0.1 --keep-venv .venv-ab --batch
 
 On a machine whose speed drifts from minute to minute, only ratios measured side by side mean
 anything. So the revision ``--base`` is installed into a temporary virtual environment (``git

@@ -1,7 +1,7 @@
 """The simulation engine: RK4 order, RK4 vs RK45, control modes, seeding, divergence, logging.
 
 Everything goes through the public ``simulate``; horizons are short (<= 5 s). Reference values
-are cited beside each check (SPEC = /work/shared/SPEC.md).
+are cited beside each check (SPEC: the specification the package resolves, SPEC.md).
 """
 
 from __future__ import annotations
@@ -85,7 +85,7 @@ def test_rk4_order_of_the_closed_loop(scenario):
 def test_rk4_and_rk45_agree_on_a_smooth_closed_loop():
     # SPEC §8: adaptive RK45 (scipy) for reference runs of smooth controllers, on the same
     # compiled rhs. SMC known (no switching) is smooth; at dt = 1 ms RK4's error is ~1e-10 m
-    # and RK45 runs at rtol 1e-7, atol 1e-9, so 1e-6 m is a loose bound (the brief's 1e-4).
+    # and RK45 runs at rtol 1e-7, atol 1e-9, so 1e-6 m is a loose bound (the required 1e-4).
     base = {"sim.t_final": 5.0}
     a = simulate(load_scenario("paper-smc-known", base))
     b = simulate(load_scenario("paper-smc-known", {**base, "sim.integrator": "rk45"}))
