@@ -28,6 +28,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import signal
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -137,8 +138,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from .simulation import simulate
 
     result = simulate(scenario, progress=not args.quiet)
+    from .results import ResultError
+
     try:
         written = result.save(out)
+    except ResultError as exc:   # another run is writing the folder
+        raise CliError(f"--out {exc}") from None
     except OSError as exc:
         raise CliError(f"--out {out}: cannot write the results: {exc}") from None
     metrics = json.loads(written[1].read_text())
@@ -228,8 +233,29 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _interrupt_once(signum, frame) -> None:
+    """SIGINT: one KeyboardInterrupt; a second Ctrl-C during the clean-up is ignored, so it
+    cannot escape as an uncaught interrupt."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    raise KeyboardInterrupt
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns the exit code (see the module docstring)."""
+    import threading
+
+    own = (threading.current_thread() is threading.main_thread()
+           and signal.getsignal(signal.SIGINT) is signal.default_int_handler)
+    if own:
+        signal.signal(signal.SIGINT, _interrupt_once)
+    try:
+        return _main(argv)
+    finally:
+        if own:
+            signal.signal(signal.SIGINT, signal.default_int_handler)
+
+
+def _main(argv: list[str] | None) -> int:
     parser = build_parser()
     try:
         try:
@@ -392,13 +418,15 @@ def _add_plot(commands) -> None:
 
 
 def _open_result(path: Path):
-    from .results import load_result
+    from .results import ResultError, load_result
 
     if not path.is_file():
         raise CliError(f"{path}: no such file")
     try:
         ds = load_result(path)
-    except Exception as exc:  # not a NetCDF file, or not one of ours
+    except ResultError as exc:  # temporary, incomplete, foreign or mixed
+        raise CliError(str(exc)) from None
+    except Exception as exc:  # not a NetCDF file
         raise CliError(f"{path}: cannot read the result: {exc}") from None
     missing = [v for v in ("time", "position", "position_error", "u") if v not in ds]
     if missing or "scenario" not in ds.attrs:
