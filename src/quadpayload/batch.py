@@ -25,7 +25,7 @@ from .assemble import assemble
 from .config import Scenario
 from .engine import integrator
 from .results import Result, RunStatus
-from .simulation import log_buffers, n_log_rows
+from .simulation import log_buffers, n_log_rows, preflight
 
 
 def default_threads() -> int:
@@ -89,6 +89,7 @@ def simulate_batch(scenarios: Sequence[Scenario], *, threads: int | None = None)
     threads = default_threads() if threads is None else max(1, int(threads))
     if not scenarios:
         return []
+    preflight(scenarios, f"this batch of {len(scenarios)} runs")
     # compile (or load) the integrator of every combination of parts before the threads start
     warmed = set()
     for s in scenarios:

@@ -10,6 +10,8 @@ distance between two quads and between a quad and the payload.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 AXES = ("x", "y", "z")
@@ -38,13 +40,30 @@ def total_variation_rate(signal: np.ndarray, time: np.ndarray) -> float:
     return float(np.abs(np.diff(signal)).sum() / span) if span > 0.0 else 0.0
 
 
-def min_pairwise_distance(positions: np.ndarray) -> float:
-    """Smallest distance between two of the points over time; positions (T, N, 3)."""
-    diff = positions[:, :, None, :] - positions[:, None, :, :]
-    dist = np.sqrt((diff**2).sum(-1))
-    n = positions.shape[1]
-    dist[:, np.arange(n), np.arange(n)] = np.inf
-    return float(dist.min())
+def min_pairwise_distance(positions: np.ndarray, max_elements: int = 1 << 21) -> float:
+    """Smallest distance between two of the points over time; positions (T, N, 3) [m].
+
+    Streamed over time, so memory stays O(N^2) at most (never T N^2): for up to 64 points the
+    pairs of a block of samples at once (at most ``max_elements`` pairs), for more a k-d tree
+    per sample (O(N log N))."""
+    n_t, n = positions.shape[:2]
+    if n < 2 or n_t == 0:
+        return math.inf
+    best = math.inf
+    if n > 64:
+        from scipy.spatial import cKDTree
+
+        for p in positions:
+            d, _ = cKDTree(p).query(p, k=2)
+            best = min(best, float(d[:, 1].min()))
+        return best
+    i, j = np.triu_indices(n, 1)
+    block = max(1, max_elements // i.size)
+    for start in range(0, n_t, block):
+        p = positions[start:start + block]
+        diff = p[:, i, :] - p[:, j, :]
+        best = min(best, float(np.sqrt((diff**2).sum(-1)).min()))
+    return best
 
 
 def compute_metrics(ds, *, steady_window: float = 20.0, transient: float = 20.0,

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import time as _time
 
 import numpy as np
@@ -11,6 +12,50 @@ from .assemble import Assembly, assemble
 from .config import Scenario
 from .engine import compiled, divergence_margin, integrator, rhs_function
 from .results import Result, RunStatus
+
+
+def memory_estimate(s: Scenario) -> int:
+    """Bytes a run needs at its peak, without allocating: the log buffers, the dataset and
+    metrics built from them (about twice the logs again) and the work arrays."""
+    from .assemble import D_STAGES, parts_of
+
+    parts = parts_of(s)
+    n = s.formation.n
+    n_plant = parts["plant"].n_states(s)
+    ny = n_plant + parts["controller"].n_states(s)
+    width = D_STAGES + parts["plant"].diagnostic_width + parts["controller"].diagnostic_width
+    rows = n_log_rows(s) if s.sim.integrator == "rk4" else s.sim.n_steps // s.sim.log_every + 2
+    logs = 8 * rows * (1 + n_plant + n * width)
+    dense = 8 * (2 * n) ** 2 if s.plant.force_mapping == "literal" else 0
+    return 3 * logs + 8 * 8 * ny + dense
+
+
+def available_memory() -> int:
+    """Bytes of memory available to a new allocation (MemAvailable on Linux)."""
+    try:
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_AVPHYS_PAGES")
+
+
+def preflight(scenarios, what: str = "this run") -> None:
+    """Refuse (ScenarioError) work whose memory estimate exceeds what is available, naming
+    the settings that bring it down."""
+    from .scenario import ScenarioError
+
+    need = sum(memory_estimate(s) for s in scenarios)
+    have = available_memory()
+    if need > have:
+        s = scenarios[0]
+        raise ScenarioError(
+            f"sim.log_interval, sim.t_final, formation.n: {what} needs about {need / 2**30:.1f} "
+            f"GiB of memory ({n_log_rows(s)} log rows x {s.formation.n} quads), "
+            f"{have / 2**30:.1f} GiB are available; raise sim.log_interval or lower "
+            f"sim.t_final")
 
 
 def n_log_rows(s: Scenario) -> int:
@@ -108,6 +153,7 @@ def simulate(scenario: Scenario, *, progress: bool = False) -> Result:
     if not isinstance(scenario, Scenario):
         raise TypeError(f"simulate takes a validated Scenario (quadpayload.load_scenario), got "
                         f"{type(scenario).__name__}")
+    preflight([scenario])
     start = _time.perf_counter()
     a = assemble(scenario)
     if scenario.sim.integrator == "rk4":
