@@ -149,6 +149,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
     metrics = json.loads(written[1].read_text())
     print(run_summary(scenario.name, result.message, result.wall_time_s,
                       float(result.time[-1]) if result.time.size else 0.0, written, metrics))
+    if metrics.get("short_run"):
+        w = metrics["windows_s"]
+        print(f"{PROG}: warning: the run ({metrics['t_end_s']:g} s) is shorter than the metrics' "
+              f"windows (steady {w['steady']:g} s, transient {w['transient']:g} s): "
+              f"metrics.json's windows_used_s says which samples each metric uses",
+              file=sys.stderr)
     if not result.completed:
         print(result.message, file=sys.stderr)
         return EXIT_DIVERGED

@@ -18,11 +18,13 @@ AXES = ("x", "y", "z")
 INPUTS = ("u1", "u2", "u3", "u4")
 
 
-def _window(time: np.ndarray, start: float) -> np.ndarray:
+def _window(time: np.ndarray, start: float) -> tuple[np.ndarray, bool]:
+    """Samples at or after ``start``, and whether the run was too short for it (then every
+    sample is used, and the metrics say so)."""
     mask = time >= start
     if mask.sum() < 2:  # a short or truncated run: use what there is
-        mask = np.ones_like(time, dtype=bool)
-    return mask
+        return np.ones_like(time, dtype=bool), True
+    return mask, False
 
 
 def high_frequency_share(signal: np.ndarray, dt: float, cutoff_hz: float) -> float:
@@ -73,8 +75,9 @@ def compute_metrics(ds, *, steady_window: float = 20.0, transient: float = 20.0,
     if time.size < 2:
         return {"status": ds.attrs["status"], "message": ds.attrs["status_message"], "quads": []}
     t_end = float(time[-1])
-    steady = _window(time, t_end - steady_window)
-    after = _window(time, transient)
+    steady, short_steady = _window(time, t_end - steady_window)
+    after, short_transient = _window(time, transient)
+    short = short_steady or short_transient or t_end < steady_window
     dt = float(np.median(np.diff(time)))
     err = ds["position_error"].values           # (T, N, 3)
     u = ds["u"].values                          # (T, N, 4)
@@ -101,6 +104,10 @@ def compute_metrics(ds, *, steady_window: float = 20.0, transient: float = 20.0,
         "message": ds.attrs["status_message"],
         "t_end_s": t_end,
         "windows_s": {"steady": steady_window, "transient": transient, "hf_cutoff_hz": hf_cutoff},
+        # the windows actually used: a run shorter than a window uses all of its samples
+        "windows_used_s": {"steady": [float(time[steady][0]), t_end],
+                           "after_transient": [float(time[after][0]), t_end]},
+        "short_run": bool(short),
         "quads": quads,
         "min_quad_distance_m": min_pairwise_distance(pos),
         "min_quad_payload_distance_m": None,
