@@ -149,7 +149,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     metrics = json.loads(written[1].read_text())
     print(run_summary(scenario.name, result.message, result.wall_time_s,
                       float(result.time[-1]) if result.time.size else 0.0, written, metrics))
-    if metrics.get("short_run"):
+    if metrics.get("short_run") and result.completed:
         w = metrics["windows_s"]
         print(f"{PROG}: warning: the run ({metrics['t_end_s']:g} s) is shorter than the metrics' "
               f"windows (steady {w['steady']:g} s, transient {w['transient']:g} s): "
