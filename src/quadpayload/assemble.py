@@ -133,7 +133,18 @@ def _context(s) -> dict:
 
 
 def assemble(s) -> Assembly:
-    """The parameter bundles, sizes and initial state of scenario ``s``."""
+    """The parameter bundles, sizes and initial state of scenario ``s``. A value so large or
+    small that the parameters overflow is refused (``ScenarioError``)."""
+    try:
+        return _assemble(s)
+    except (OverflowError, ZeroDivisionError) as exc:
+        from .scenario import ScenarioError
+
+        raise ScenarioError(f"scenario '{s.name}': its parameters overflow ({exc}); a value "
+                            f"is far outside a physical range") from None
+
+
+def _assemble(s) -> Assembly:
     parts = parts_of(s)
     ctx = _context(s)
     loop = Loop(**{stage: parts[stage].params(s, ctx) for stage in STAGES})

@@ -85,7 +85,8 @@ class PayloadParams(Section):
 
 
 class CableParams(Section):
-    length: PositiveFloat = Field(4.0, description="L [m]")
+    length: PositiveFloat = Field(4.0, lt=1000.0, description="L [m], below the 1 km position "
+                                                            "limit of a run")
     stiffness: PositiveFloat = Field(2000.0, description="k_c [N/m] (P2)")
     damping: NonNegFloat = Field(20.0, description="c_c [N s/m] (P2)")
 
@@ -271,7 +272,7 @@ def _controller_section(value):
         return value    # the union of sections refuses it with pydantic's own message
     sections = controller_sections()
     kind = value.get("kind", DEFAULT_CONTROLLER)
-    if kind not in sections:
+    if not isinstance(kind, str) or kind not in sections:
         raise ValueError(f"controller.kind: {kind!r} is not a registered controller; "
                          f"allowed: {', '.join(repr(k) for k in sections)}")
     section = sections[kind]

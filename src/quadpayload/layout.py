@@ -49,8 +49,10 @@ ST_COMPLETED = 0
 ST_NONFINITE = 1
 ST_ATTITUDE = 2
 ST_POSITION = 3
+ST_OVERFLOW = 4    # a logged quantity (not a state) overflowed to inf or NaN
 STATUS_NAMES = {ST_COMPLETED: "completed", ST_NONFINITE: "diverged: non-finite state",
                 ST_ATTITUDE: "diverged: attitude beyond 1.5 rad",
-                ST_POSITION: "diverged: position beyond 1 km"}
+                ST_POSITION: "diverged: position beyond 1 km",
+                ST_OVERFLOW: "diverged: a logged quantity overflowed"}
 ATTITUDE_LIMIT = 1.5
 POSITION_LIMIT = 1000.0

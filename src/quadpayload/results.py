@@ -163,7 +163,9 @@ class RunStatus:
         if self.completed:
             return "completed"
         what = L.STATUS_NAMES[self.code]
-        if self.quad >= 0:
+        if self.code == L.ST_OVERFLOW:
+            where = f"quad {self.quad + 1}"
+        elif self.quad >= 0:
             where = f"quad {self.quad + 1}, state {L.STATE_NAMES[self.state]}"
         elif self.code == L.ST_POSITION:
             where = f"payload, state {'xyz'[self.state]}"
@@ -186,6 +188,16 @@ class Result:
     wall_time_s: float
     theta_final: np.ndarray = field(default_factory=lambda: np.zeros(0))  # controller states
     columns: list = field(default_factory=list)   # (Diagnostic, first column) of a diag row
+
+    def __post_init__(self):
+        # the integrator guards the states; a logged quantity can still overflow on finite
+        # states (s^2 of an absurd error): the logs stop before it, and the run says so
+        bad = ~np.isfinite(self.diag).reshape(self.diag.shape[0], -1).all(axis=1)
+        if bad.any():
+            k = int(np.argmax(bad))
+            quad = int(np.argmax(~np.isfinite(self.diag[k]).all(axis=1)))
+            self.status = RunStatus(L.ST_OVERFLOW, quad, -1, float(self.time[k]))
+            self.time, self.states, self.diag = self.time[:k], self.states[:k], self.diag[:k]
 
     @property
     def completed(self) -> bool:

@@ -61,7 +61,8 @@ class SurfaceControllerConfig(ControllerSection):
     gains: Literal["default", "paper-magnitudes"] = Field(
         "default", description="R9: eta = eps = 5 (default) or 50 (paper-magnitudes)")
     eta: EtaLike | None = Field(None, description="eta_1..4, overrides the profile")
-    lambda_: PositiveFloat = Field(0.7, alias="lambda", description="R8 triple-pole location")
+    lambda_: PositiveFloat = Field(0.7, alias="lambda", le=100.0,
+                                   description="R8 triple-pole location [1/s]")
     surfaces: SurfaceGains = SurfaceGains()
     pairing: Literal["standard", "paper"] = Field("standard", description="R7")
     nominal: NominalParams = NominalParams()
