@@ -110,6 +110,26 @@ def test_interrupted_sweep_resumes_to_the_same_table(local, tmp_path):
     pd.testing.assert_frame_equal(third.table, outcome.table)
 
 
+def test_a_sweep_beyond_the_run_limit_is_refused_at_plan_time(tmp_path):
+    big = {**SWEEP, "vary": {"payload.mass": {"start": 0.1, "stop": 1.5, "num": 100_000},
+                             "controller.lambda": {"start": 0.4, "stop": 1.2, "num": 100_000}}}
+    with pytest.raises(SweepError, match="60,000,000,000 runs .* at most 1,000,000"):
+        load_sweep(_write(tmp_path, big))
+
+
+def test_a_corrupt_chunk_is_set_aside_and_run_again(local, tmp_path, capsys):
+    plan, outcome, _ = local
+    out = tmp_path / "corrupt"
+    run_sweep(plan, out, workers=2, chunk_size=CHUNK, progress=False, plots=False)
+    path = chunk_path(out, 1)
+    path.write_bytes(path.read_bytes()[:100])            # truncated, as a full disk leaves it
+    again = run_sweep(plan, out, workers=2, chunk_size=CHUNK, progress=False, plots=False)
+    assert again.complete and again.chunks_run == 1
+    assert path.with_name(path.name + ".corrupt").is_file()
+    assert "does not read back" in capsys.readouterr().err
+    pd.testing.assert_frame_equal(again.table, outcome.table)
+
+
 def test_resume_refuses_another_sweep_or_chunk_size(local, tmp_path):
     plan, _, _ = local
     out = tmp_path / "x"

@@ -59,6 +59,7 @@ from .yamlio import load_yaml
 CONTROLLERS = ("smc_known", "smc_unknown", "nsmc")
 STATUS_COMPLETED, STATUS_DIVERGED, STATUS_INVALID = "completed", "diverged", "invalid"
 DEFAULT_CHUNK = 32
+MAX_RUNS = 1_000_000   # a sweep plans in memory: beyond this, split it into several sweeps
 
 
 class SweepError(ValueError):
@@ -82,7 +83,7 @@ class GridRange(_Strict):
 
     start: float
     stop: float
-    num: int = Field(ge=1)
+    num: int = Field(ge=1, le=MAX_RUNS)
 
     def values(self) -> list[float]:
         _finite("start", self.start), _finite("stop", self.stop)
@@ -172,7 +173,7 @@ class SweepSpec(_Strict):
     controllers: list[str] | None = Field(
         None, description="compared controllers, registered kinds (default: the base "
                           "scenario's)")
-    runs: int = Field(1, ge=1, description="random draws per grid point")
+    runs: int = Field(1, ge=1, le=MAX_RUNS, description="random draws per grid point")
     seed: int = Field(0, ge=0)
     log_interval: float = Field(0.1, gt=0.0, description="[s] log interval of every run")
     set: dict[str, Any] = Field(default_factory=dict, description="fixed dotted overrides")
@@ -423,6 +424,13 @@ def plan_sweep(data: dict, origin: str = "sweep", base_dir: Path | None = None) 
         except KeyError as exc:
             raise SweepError(f"{origin}: vary.{key}: not a scenario field: {exc.args[0]}") \
                 from None
+    sizes = [len(v) if isinstance(v, list) else v.num if isinstance(v, GridRange) else 1
+             for v in spec.vary.values()]
+    n_runs = math.prod(sizes) * spec.runs * len(spec.controllers or [None])
+    if n_runs > MAX_RUNS:
+        raise SweepError(f"{origin}: {n_runs:,} runs (grid {' x '.join(map(str, sizes))}, "
+                         f"runs {spec.runs}, {len(spec.controllers or [None])} controllers); "
+                         f"at most {MAX_RUNS:,} in one sweep")
     grid_keys, grid_values, random_keys = [], [], []
     for key, v in spec.vary.items():
         vals = _vary_values(v)
@@ -637,6 +645,29 @@ def _write_chunk(out: Path, index: int, df: pd.DataFrame) -> None:
     atomic_write(chunk_path(out, index), lambda p: df.to_parquet(p, index=False))
 
 
+def _set_aside_corrupt(out: Path, chunks: list[list[int]]) -> list[int]:
+    """Rename every chunk file that does not read back as its runs (``*.corrupt``), so that
+    its runs run again; returns their indices and says so on stderr."""
+    import sys
+
+    bad = []
+    for i, runs in enumerate(chunks):
+        path = chunk_path(out, i)
+        if not path.is_file():
+            continue
+        try:
+            ids = pd.read_parquet(path, columns=["run_id"])["run_id"].tolist()
+            ok = ids == runs
+        except Exception:   # truncated or not parquet: whatever pyarrow raises
+            ok = False
+        if not ok:
+            path.replace(path.with_name(path.name + ".corrupt"))
+            bad.append(i)
+            print(f"quadpayload: sweep chunk {path.name} does not read back; set aside as "
+                  f"{path.name}.corrupt, its {len(runs)} runs run again", file=sys.stderr)
+    return bad
+
+
 def read_table(out: Path, plan: SweepPlan, n_chunks: int) -> pd.DataFrame:
     parts = [pd.read_parquet(chunk_path(out, i)) for i in range(n_chunks)
              if chunk_path(out, i).is_file()]
@@ -672,6 +703,7 @@ def run_sweep(plan: SweepPlan, out: str | Path, *, scheduler: Any = None,
     _check_manifest(out, plan, chunk_size)
     n = plan.n_runs
     chunks = [list(range(i, min(i + chunk_size, n))) for i in range(0, n, chunk_size)]
+    _set_aside_corrupt(out, chunks)
     todo = [i for i in range(len(chunks)) if not chunk_path(out, i).is_file()]
     skipped = len(chunks) - len(todo)
     if max_chunks is not None:
