@@ -26,6 +26,10 @@ REFUSED = {
     "zero a11": ({"controller.surfaces.a11": 0}, "controller.surfaces.a11: Input should be "
                                                  "greater than 0"),
     "negative a12": ({"controller.surfaces.a12": -2}, "controller.surfaces.a12"),
+    "azimuth beyond a turn": ({"formation.beta_leader": 1e17},
+                              "formation.beta_leader: Input should be less than or equal to 6.28"),
+    "yaw beyond a turn": ({"initial.quad_yaw": -7.0}, "initial.quad_yaw: Input should be "
+                                                      "greater than or equal to -6.28"),
 }
 
 

@@ -36,6 +36,9 @@ Integer = Annotated[int, BeforeValidator(_not_bool)]
 PositiveFloat = Annotated[Number, Field(gt=0.0)]
 NonNegFloat = Annotated[Number, Field(ge=0.0)]
 Vec3 = tuple[Number, Number, Number]
+# an angle given in a scenario [rad]: within one turn either way, so that no offset built from
+# it is lost to rounding
+Angle = Annotated[Number, Field(ge=-2 * math.pi, le=2 * math.pi)]
 
 
 class Section(BaseModel):
@@ -104,11 +107,11 @@ class FormationParams(Section):
     n: Integer = Field(3, ge=2, description="number of quads N")
     alpha: Number = Field(math.pi / 6, gt=0.0, lt=math.pi / 2,
                          description="design cable angle alpha^d from the vertical [rad]")
-    beta_leader: Number = Field(math.pi / 2, description="leader azimuth beta_L^d [rad]")
+    beta_leader: Angle = Field(math.pi / 2, description="leader azimuth beta_L^d [rad]")
 
 
 class _Yaw(Section):
-    yaw: Number = Field(0.5, description="desired yaw psi_d at t = 0 [rad]")
+    yaw: Angle = Field(0.5, description="desired yaw psi_d at t = 0 [rad]")
     yaw_rate: Number = Field(0.0, description="[rad/s]")
 
 
@@ -131,13 +134,13 @@ class CircleLeader(_Yaw):
     altitude: Number = Field(8.0, description="[m]")
     radius: PositiveFloat = Field(5.0, description="[m]")
     angular_rate: Number = Field(0.2, description="[rad/s]")
-    phase: Number = Field(0.0, description="[rad]")
+    phase: Angle = Field(0.0, description="[rad]")
 
 
 class Waypoint(Section):
     t: NonNegFloat = Field(description="arrival time [s]")
     position: Vec3 = Field(description="[m]")
-    yaw: Number = Field(0.5, description="[rad]")
+    yaw: Angle = Field(0.5, description="[rad]")
 
 
 class WaypointsLeader(Section):
@@ -349,7 +352,7 @@ class InitialState(Section):
 
     quad_positions: list[Vec3] | None = Field(
         [(0.0, 5.0, 0.0), (-3.0, 3.5, 0.0), (2.0, 2.0, 0.0)])
-    quad_yaw: Number = Field(0.0, description="initial yaw of every quad [rad]")
+    quad_yaw: Angle = Field(0.0, description="initial yaw of every quad [rad]")
     payload_position: Vec3 | None = None
 
 
