@@ -40,6 +40,23 @@ def test_refused_naming_the_field(overrides, message):
     assert message in " ".join(str(info.value).split())
 
 
+@pytest.mark.parametrize(("overrides", "message"), [
+    ({"controller.surfaces.a24": -1.0}, "surface s2 are not Hurwitz"),
+    ({"controller.surfaces.a32": 50.0}, "surface s3 are not Hurwitz"),
+])
+def test_coupled_gains_that_are_not_hurwitz_are_refused_before_running(overrides, message):
+    s = load_scenario("paper-smc-known", overrides)
+    with pytest.raises(ScenarioError, match=message):
+        simulate(s)
+
+
+@pytest.mark.parametrize("overrides", [["--set", "sim.t_final=1e7"],
+                                       ["--set", "sim.t_final=1e9", "--set", "sim.dt=1e-6"]])
+def test_runs_too_large_for_memory_exit_2(overrides, tmp_path, capsys):
+    assert main(["run", "paper-nsmc", *overrides, "--out", str(tmp_path)]) == 2
+    assert "GiB of memory" in capsys.readouterr().err
+
+
 def test_a_repeated_yaml_key_is_refused(tmp_path):
     path = tmp_path / "twice.yaml"
     path.write_text("sim:\n  t_final: 5\ncontroller:\n  kind: nsmc\nsim:\n  dt: 0.002\n")

@@ -149,7 +149,31 @@ def surface_coefficients(s) -> dict[str, float]:
         for j, value in enumerate(coupled_surface_gains(c.lambda_, k), start=1):
             gains[f"{name}{j}"] = value
     gains.update({k: v for k, v in c.surfaces.model_dump().items() if v is not None})
+    for name, k in (("a2", k2), ("a3", k3)):
+        check_coupled_hurwitz(name, gains, k)
     return gains
+
+
+def check_coupled_hurwitz(name: str, gains: dict[str, float], k: float) -> None:
+    """Refuse coupled-surface gains whose sliding dynamics at hover are not Hurwitz (SPEC R8).
+
+    On s = 0 the position error obeys ``a3 E''' + a4 E'' + k a1 E' + k a2 E = 0``; by
+    Routh-Hurwitz a cubic is stable iff its coefficients share one sign and
+    ``a4 (k a1) > a3 (k a2)`` (for positive coefficients).
+    """
+    from ..scenario import ScenarioError
+
+    a1, a2, a3, a4 = (gains[f"{name}{j}"] for j in range(1, 5))
+    p3, p2, p1, p0 = a3, a4, k * a1, k * a2
+    sign = 1.0 if p3 > 0 else -1.0
+    p3, p2, p1, p0 = sign * p3, sign * p2, sign * p1, sign * p0
+    if not (min(p3, p2, p1, p0) > 0 and p2 * p1 > p3 * p0):
+        ch = name[1]
+        raise ScenarioError(
+            f"controller.surfaces.{name}1..{name}4: the sliding dynamics of surface s{ch} are "
+            f"not Hurwitz at hover ({a3:.4g} E''' + {a4:.4g} E'' + {k * a1:.4g} E' + "
+            f"{k * a2:.4g} E = 0 needs coefficients of one sign and a{ch}4 k a{ch}1 > "
+            f"a{ch}3 k a{ch}2; k = {k:.4g})")
 
 
 def surface_params(s) -> SurfaceParams:
