@@ -85,7 +85,9 @@ def _interrupted_runs(tmp_path: Path, count: int, sig: int, seed: int) -> list[s
         if time.perf_counter() - sent > 2.0:
             problems.append(f"try {k}: exited {time.perf_counter() - sent:.1f} s after the "
                             f"signal")
-        if sig == signal.SIGINT and rc not in (0, 130):
+        # 130 from our handler; -SIGINT (a shell's 130 too) if it lands before the
+        # interpreter has imported anything
+        if sig == signal.SIGINT and rc not in (0, 130, -signal.SIGINT):
             problems.append(f"try {k}: exit {rc}: {proc.stderr.read()[-300:]!r}")
         proc.stderr.close()
         try:
