@@ -30,8 +30,9 @@ from pathlib import Path
 
 import numpy as np
 
-from quadpayload.batch import BatchRun, integrate_all, simulate_batch
+from quadpayload.batch import integrate_all, simulate_batch
 from quadpayload.scenario import load_scenario
+from quadpayload.simulation import Rk4Run
 from quadpayload.sweep import metric_row
 
 SCENARIOS = ("paper-smc-unknown", "paper-nsmc")
@@ -49,13 +50,13 @@ def time_kernel(scns, threads: int, repeats: int) -> tuple[float, float]:
     per wall second in that call (about ``threads`` on an idle machine)."""
     best, cpu_share = np.inf, 0.0
     for _ in range(repeats):
-        runs = [BatchRun(s) for s in scns]
+        runs = [Rk4Run(s) for s in scns]
         t0, c0 = time.perf_counter(), time.process_time()
         integrate_all(runs, threads)
         wall, cpu = time.perf_counter() - t0, time.process_time() - c0
         if wall < best:
             best, cpu_share = wall, cpu / wall
-        assert all(r.outcome[0] == 0 for r in runs), "a benchmark run diverged"
+        assert all(r.status.completed for r in runs), "a benchmark run diverged"
     return best, cpu_share
 
 

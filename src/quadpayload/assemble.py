@@ -57,6 +57,7 @@ class Assembly:
     y0: np.ndarray
     parts: dict[str, Part]
     scenario: object
+    context: dict       # what several parts derive from the scenario (_context)
 
     @property
     def n(self) -> int:
@@ -92,9 +93,8 @@ class Assembly:
 
     def make_work(self) -> LoopWork:
         """Fresh scratch arrays for one run (the hot loop never allocates)."""
-        s = self.scenario
+        s, ctx = self.scenario, self.context
         n, ny = self.n, self.y0.size
-        ctx = _context(s)
         return LoopWork(
             ref=np.zeros((n, L.NREF)), u=np.zeros((n, 4)), u_held=np.zeros((n, 4)),
             u_scratch=np.zeros((n, 4)), rate_held=np.zeros(self.n_z),
@@ -159,4 +159,4 @@ def _assemble(s) -> Assembly:
     sizes = Sizes(n=s.formation.n, n_plant=n_plant, n_z=n_z, has_payload=plant.has_payload,
                   d_plant=D_STAGES, d_ctrl=d_ctrl, d_width=d_ctrl + ctrl.diagnostic_width)
     return Assembly(loop=loop, sizes=sizes, y0=np.concatenate([y_plant, z0]), parts=parts,
-                    scenario=s)
+                    scenario=s, context=ctx)

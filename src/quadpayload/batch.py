@@ -18,14 +18,9 @@ import time as _time
 from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
 
-import numpy as np
-
-from . import layout as L
-from .assemble import assemble
 from .config import Scenario
-from .engine import integrator
-from .results import Result, RunStatus
-from .simulation import log_buffers, n_log_rows, preflight
+from .results import Result
+from .simulation import Rk4Run, preflight
 
 
 def default_threads() -> int:
@@ -34,39 +29,6 @@ def default_threads() -> int:
         return max(1, len(os.sched_getaffinity(0)))
     except AttributeError:  # not on Linux
         return max(1, os.cpu_count() or 1)
-
-
-class BatchRun:
-    """One run of a batch: its bundles and buffers (built under the GIL), then one integrator
-    call (which releases it), then its result."""
-
-    def __init__(self, s: Scenario, steps: int | None = None):
-        self.scenario = s
-        self.assembly = a = assemble(s)
-        self.logs = log_buffers(a, n_log_rows(s))
-        self.work = a.make_work()
-        self.y = a.y0.copy()
-        self.log_idx = np.zeros(1, dtype=np.int64)
-        self.n_steps = s.sim.n_steps if steps is None else steps
-        self.outcome = None
-
-    def integrate(self) -> None:
-        s, a = self.scenario, self.assembly
-        log_t, log_y, log_diag = self.logs
-        self.outcome = integrator(a.cacheable)(
-            self.y, 0.0, s.sim.dt, 0, self.n_steps, s.sim.sample_every, s.sim.log_every,
-            a.loop, self.work, a.sizes, log_t, log_y, log_diag, self.log_idx, True)
-
-    def result(self, wall_time_s: float) -> Result:
-        s, a = self.scenario, self.assembly
-        code, quad, state, at = self.outcome
-        status = RunStatus() if code == L.ST_COMPLETED else \
-            RunStatus(int(code), int(quad), int(state), at * s.sim.dt)
-        k = int(self.log_idx[0])
-        log_t, log_y, log_diag = self.logs
-        return Result(scenario=s, time=log_t[:k], states=log_y[:k], diag=log_diag[:k],
-                      status=status, wall_time_s=wall_time_s,
-                      theta_final=np.array(self.y[a.n_plant:]), columns=a.columns)
 
 
 def simulate_batch(scenarios: Sequence[Scenario], *, threads: int | None = None) -> list[Result]:
@@ -95,21 +57,20 @@ def simulate_batch(scenarios: Sequence[Scenario], *, threads: int | None = None)
     for s in scenarios:
         if _combination(s) not in warmed:
             warmed.add(_combination(s))
-            BatchRun(s, steps=0).integrate()
-    runs = [BatchRun(s) for s in scenarios]
+            Rk4Run(s).advance(0)
+    runs = [Rk4Run(s) for s in scenarios]
     integrate_all(runs, threads)
     share = (_time.perf_counter() - start) / len(scenarios)
     return [r.result(share) for r in runs]
 
 
-def integrate_all(runs: Sequence[BatchRun], threads: int) -> None:
-    """Integrate prepared runs on ``threads`` threads. Only the integrator calls run on the
-    threads (they release the GIL); the Python around them holds it, so it happens before
-    (:class:`BatchRun`) and after (:meth:`BatchRun.result`)."""
+def integrate_all(runs: Sequence[Rk4Run], threads: int) -> None:
+    """Integrate prepared runs to their end on ``threads`` threads. Only the integrator calls
+    run on the threads (they release the GIL); the Python around them holds it, so it happens
+    before (:class:`~quadpayload.simulation.Rk4Run`) and after (its ``result``)."""
     threads = max(1, min(threads, len(runs)))
     if threads == 1:
-        for r in runs:
-            r.integrate()
+        _integrate_share(runs)
         return
     # one contiguous share of the runs per thread (a static schedule, as numba's prange)
     shares = [runs[k * len(runs) // threads:(k + 1) * len(runs) // threads]
@@ -118,9 +79,9 @@ def integrate_all(runs: Sequence[BatchRun], threads: int) -> None:
         list(pool.map(_integrate_share, shares))
 
 
-def _integrate_share(share: Sequence[BatchRun]) -> None:
+def _integrate_share(share: Sequence[Rk4Run]) -> None:
     for r in share:
-        r.integrate()
+        r.advance(r.scenario.sim.n_steps)
 
 
 def _combination(s: Scenario) -> tuple:

@@ -16,7 +16,6 @@ from . import layout as L
 from . import stages
 from .assemble import assemble
 from .config import ControllerSection
-from .engine import integrator
 
 
 class ConformanceError(AssertionError):
@@ -107,14 +106,13 @@ def _check_bundles(part: stages.Part, scenario, label: str, passed: list[str]):
 def _one_step(a, y):
     """One RK4 step of 1 ms from ``y`` through the run's own compiled integrator, logged at
     both ends: (logged rows, new state)."""
-    from .simulation import log_buffers
+    from .simulation import Rk4Run
 
-    work = a.make_work()
-    log_t, log_y, log_diag = log_buffers(a, 2)
-    y = y.copy()
-    integrator(a.cacheable)(y, 0.0, 1e-3, 0, 1, 0, 1, a.loop, work, a.sizes, log_t, log_y,
-                            log_diag, np.zeros(1, dtype=np.int64), True)
-    return log_diag, y
+    sim = a.scenario.sim.model_copy(update={"t_final": 1e-3, "dt": 1e-3, "log_interval": 1e-3})
+    run = Rk4Run(a.scenario.model_copy(update={"sim": sim}), a)
+    run.y[:] = y
+    run.advance(1)
+    return run.logs[2], run.y
 
 
 def _check_rhs(a, rng, label: str, passed: list[str]) -> None:

@@ -63,6 +63,16 @@ def _evaluate_controller(t, y, loop, work, sizes, u_out, rate_out):
 
 
 @kernel(inline="always")
+def _applied(actuators, t, u_cmd, actuator_work, u_applied):
+    """The inputs the plant gets: the commanded ones themselves where the actuators pass them
+    through, else the actuators' output written into ``u_applied``."""
+    if passes_through(actuators):
+        return u_cmd
+    actuate(actuators, t, u_cmd, actuator_work, u_applied)
+    return u_applied
+
+
+@kernel(inline="always")
 def closed_loop_rhs_inline(t, y, loop, work, sizes, sampled, dy):
     """dy/dt of the closed loop. Continuous mode evaluates the controller at (t, y); sampled
     mode applies the held inputs and controller-state rates."""
@@ -75,11 +85,7 @@ def closed_loop_rhs_inline(t, y, loop, work, sizes, sampled, dy):
     else:
         u_cmd = work.u
         _evaluate_controller(t, y, loop, work, sizes, u_cmd, dy[n_plant:])
-    if passes_through(loop.actuators):
-        u = u_cmd
-    else:
-        actuate(loop.actuators, t, u_cmd, work.actuators, work.u_applied)
-        u = work.u_applied
+    u = _applied(loop.actuators, t, u_cmd, work.actuators, work.u_applied)
     plant_derivative(loop.plant, loop.environment, t, y, u, work.plant, dy)
 
 
@@ -206,11 +212,7 @@ def _log_sample(t, y, loop, work, sizes, log_t, log_y, log_diag, idx):
     """Evaluate the controller at (t, y) and log it (continuous mode; the RK45 path)."""
     plant_prepare(loop.plant, y, work.plant)
     _evaluate_controller(t, y, loop, work, sizes, work.u, work.rate_scratch)
-    if passes_through(loop.actuators):
-        u = work.u
-    else:
-        actuate(loop.actuators, t, work.u, work.actuators, work.u_applied)
-        u = work.u_applied
+    u = _applied(loop.actuators, t, work.u, work.actuators, work.u_applied)
     _write_log_row(t, y, u, loop, work, sizes, log_t, log_y, log_diag, idx)
 
 
@@ -275,12 +277,8 @@ def _integrate_rk4(y, t0, dt, step_begin, step_end, sample_every, log_every, loo
                     u_out, rate_out = work.u_scratch, work.rate_scratch
                 _evaluate_controller(t + RK4_NODES[st] * dt, ys, loop, work, sizes, u_out,
                                      rate_out)
-            if passes_through(loop.actuators):
-                u = u_cmd
-            else:
-                actuate(loop.actuators, t + RK4_NODES[st] * dt, u_cmd, work.actuators,
-                        work.u_applied)
-                u = work.u_applied
+            u = _applied(loop.actuators, t + RK4_NODES[st] * dt, u_cmd, work.actuators,
+                         work.u_applied)
             if st == 0 and is_log:
                 _write_log_row(t, cur, u, loop, work, sizes, log_t, log_y, log_diag,
                                log_idx[0])

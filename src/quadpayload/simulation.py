@@ -70,14 +70,48 @@ def log_buffers(a: Assembly, n_log: int):
             np.zeros((n_log, a.n, a.sizes.d_width)))
 
 
-def _run_rk4(s: Scenario, a: Assembly, progress: bool):
+class Rk4Run:
+    """One RK4 run: its bundles, log buffers and state, integrated in one call or in chunks
+    by the compiled integrator (which releases the GIL), then its :class:`Result`."""
+
+    def __init__(self, s: Scenario, a: Assembly | None = None):
+        self.scenario = s
+        self.assembly = a = assemble(s) if a is None else a
+        self.logs = log_buffers(a, n_log_rows(s))
+        self.work = a.make_work()
+        self.y = a.y0.copy()
+        self.log_idx = np.zeros(1, dtype=np.int64)
+        self.step = 0
+        self.status = RunStatus()
+
+    def advance(self, end: int) -> bool:
+        """Integrate up to step ``end`` (the final state is logged when it is the last step);
+        False once the run has diverged."""
+        s, a = self.scenario, self.assembly
+        log_t, log_y, log_diag = self.logs
+        code, quad, state, at = integrator(a.cacheable)(
+            self.y, 0.0, s.sim.dt, self.step, end, s.sim.sample_every, s.sim.log_every,
+            a.loop, self.work, a.sizes, log_t, log_y, log_diag, self.log_idx,
+            end == s.sim.n_steps)
+        self.step = int(at)
+        if code != L.ST_COMPLETED:
+            self.status = RunStatus(int(code), int(quad), int(state), at * s.sim.dt)
+            return False
+        return True
+
+    def result(self, wall_time_s: float) -> Result:
+        k = int(self.log_idx[0])
+        log_t, log_y, log_diag = self.logs
+        return Result(scenario=self.scenario, time=log_t[:k], states=log_y[:k],
+                      diag=log_diag[:k], status=self.status, wall_time_s=wall_time_s,
+                      theta_final=np.array(self.y[self.assembly.n_plant:]),
+                      columns=self.assembly.columns)
+
+
+def _run_rk4(s: Scenario, a: Assembly, progress: bool, start: float) -> Result:
     sim = s.sim
     n_steps, log_every = sim.n_steps, sim.log_every
-    log_t, log_y, log_diag = log_buffers(a, n_log_rows(s))
-    work = a.make_work()
-    y = a.y0.copy()
-    log_idx = np.zeros(1, dtype=np.int64)
-    integrate = integrator(a.cacheable)
+    run = Rk4Run(s, a)
     # chunks of whole log intervals, so progress can be shown and Ctrl-C is honoured
     chunk = max(log_every, (max(1000, n_steps // 200) // log_every) * log_every)
     bar = None
@@ -87,26 +121,18 @@ def _run_rk4(s: Scenario, a: Assembly, progress: bool):
         bar = tqdm(total=round(sim.t_final, 6), unit="sim-s", delay=2.0, leave=False,
                    desc=s.name, bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/"
                                            "{total:.1f} s [{elapsed}<{remaining}]")
-    status = RunStatus()
-    step = 0
     try:
-        while step < n_steps:
-            end = min(step + chunk, n_steps)
-            # the final state is always logged, on the log grid or not (log_final)
-            code, quad, state, at = integrate(
-                y, 0.0, sim.dt, step, end, sim.sample_every, log_every, a.loop, work, a.sizes,
-                log_t, log_y, log_diag, log_idx, end == n_steps)
+        while run.step < n_steps:
+            before = run.step
+            going = run.advance(min(run.step + chunk, n_steps))
             if bar is not None:
-                bar.update(round((at - step) * sim.dt, 6))
-            if code != L.ST_COMPLETED:
-                status = RunStatus(int(code), int(quad), int(state), at * sim.dt)
+                bar.update(round((run.step - before) * sim.dt, 6))
+            if not going:
                 break
-            step = end
     finally:
         if bar is not None:
             bar.close()
-    k = int(log_idx[0])
-    return log_t[:k], log_y[:k], log_diag[:k], status, y[a.n_plant:]
+    return run.result(_time.perf_counter() - start)
 
 
 def _run_rk45(s: Scenario, a: Assembly):
@@ -157,9 +183,8 @@ def simulate(scenario: Scenario, *, progress: bool = False) -> Result:
     start = _time.perf_counter()
     a = assemble(scenario)
     if scenario.sim.integrator == "rk4":
-        t, y, d, status, theta = _run_rk4(scenario, a, progress)
-    else:
-        t, y, d, status, theta = _run_rk45(scenario, a)
+        return _run_rk4(scenario, a, progress, start)
+    t, y, d, status, theta = _run_rk45(scenario, a)
     return Result(scenario=scenario, time=t, states=y, diag=d, status=status,
                   wall_time_s=_time.perf_counter() - start, theta_final=np.array(theta),
                   columns=a.columns)

@@ -104,8 +104,8 @@ def _control(p, t, meas, trig, ref, z, work, plant, plant_work, u, z_rate):
 
 
 @kernel(inline="always")
-def _diagnostics(p, t, meas, trig, ref, z, work, plant, plant_work, u, out):
-    surface_diagnostics(meas, trig, u, p.surf, work, plant, plant_work, False, z, p.h, p.gamma,
+def _diagnostics(p, t, y, trig, ref, z, work, plant, plant_work, u, out):
+    surface_diagnostics(y, trig, u, p.surf, work, plant, plant_work, False, z, p.h, p.gamma,
                         out)
 
 

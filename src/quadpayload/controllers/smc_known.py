@@ -26,10 +26,10 @@ from .surfaces import (
     SURFACE_DIAGNOSTICS,
     SurfaceControllerConfig,
     all_surfaces,
-    inputs_from_model,
+    inputs_from_drift_model,
+    model_diagnostics,
     position_axis,
     surface_diagnostics,
-    surface_order,
     surface_params,
     surface_work,
 )
@@ -160,25 +160,14 @@ def _control_state_forces(p, t, meas, trig, ref, z, work, plant, plant_work, u, 
     plant_forces(plant, t, meas, u, plant_work)
     fe = plant_work.fext
     for i in range(n):
-        q = meas[L.NX * i: L.NX * i + L.NX]
-        # Omega_r = 0 in the law (exact under R3's default)
-        f_z, f_y, f_phi, f_x, f_theta, f_psi, g1, g3, g5, g6, r_x, r_y = affine_terms(
-            q, trig[i], 0.0, fe[i, 0], fe[i, 1], fe[i, 2], 0.0, qp)
-        fm = work.fmodel[i]
-        f = surface_order(f_z, f_y, f_phi, f_x, f_theta, f_psi, sp.pairing)
-        for k in range(6):
-            fm[k] = f[k]
-        inputs_from_model(work.brk[i], fm, sp, g1, g3, g5, g6, r_x, r_y, u[i], True)
+        inputs_from_drift_model(meas[L.NX * i: L.NX * i + L.NX], trig[i], fe[i, 0], fe[i, 1],
+                                fe[i, 2], qp, sp, work.brk[i], work.fmodel[i], u[i])
 
 
 @kernel(inline="always")
-def _diagnostics_paper(p, t, meas, trig, ref, z, work, plant, plant_work, u, out):
-    surface_diagnostics(meas, trig, u, p.surf, work, plant, plant_work, True, z, 0, 0.0, out)
-
-
-@kernel(inline="always")
-def _diagnostics_state_forces(p, t, meas, trig, ref, z, work, plant, plant_work, u, out):
-    surface_diagnostics(meas, trig, u, p.surf, work, plant, plant_work, False, z, 0, 0.0, out)
+def _diagnostics_paper(p, t, y, trig, ref, z, work, plant, plant_work, u, out):
+    # the f this law used is the true f under the solved inputs
+    surface_diagnostics(y, trig, u, p.surf, work, plant, plant_work, True, z, 0, 0.0, out)
 
 
 class SMCKnown(Controller):
@@ -213,7 +202,7 @@ class SMCKnown(Controller):
     def diagnostics_kernel(self, plant):
         if plant.forces_depend_on_inputs:
             return _diagnostics_paper
-        return _diagnostics_state_forces
+        return model_diagnostics
 
 
 SMC_KNOWN = register(SMCKnown())

@@ -12,17 +12,15 @@ from pydantic import Field
 from .. import layout as L
 from ..config import PositiveFloat
 from ..numerics import kernel, switching
-from ..plants.quadrotor import affine_terms
 from ..stages import Controller, register
 from .surfaces import (
     SURFACE_DIAGNOSTICS,
     EpsLike,
     SurfaceControllerConfig,
     all_surfaces,
-    inputs_from_model,
+    inputs_from_drift_model,
+    model_diagnostics,
     nominal_quad,
-    surface_diagnostics,
-    surface_order,
     surface_params,
     surface_work,
 )
@@ -64,20 +62,9 @@ def _control(p, t, meas, trig, ref, z, work, plant, plant_work, u, z_rate):
         bi[2] += e2 * switching(si[2], sw, kappa)
         bi[3] += e3 * switching(si[3], sw, kappa)
     for i in range(n):
-        q = meas[L.NX * i: L.NX * i + L.NX]
-        # the nominal model: no interconnection force, Omega_r = 0 (exact under R3's default)
-        f_z, f_y, f_phi, f_x, f_theta, f_psi, g1, g3, g5, g6, r_x, r_y = affine_terms(
-            q, trig[i], 0.0, 0.0, 0.0, 0.0, 0.0, qn)
-        fm = work.fmodel[i]
-        f = surface_order(f_z, f_y, f_phi, f_x, f_theta, f_psi, sp.pairing)
-        for k in range(6):
-            fm[k] = f[k]
-        inputs_from_model(work.brk[i], fm, sp, g1, g3, g5, g6, r_x, r_y, u[i], True)
-
-
-@kernel(inline="always")
-def _diagnostics(p, t, meas, trig, ref, z, work, plant, plant_work, u, out):
-    surface_diagnostics(meas, trig, u, p.surf, work, plant, plant_work, False, z, 0, 0.0, out)
+        # the nominal model: no interconnection force
+        inputs_from_drift_model(meas[L.NX * i: L.NX * i + L.NX], trig[i], 0.0, 0.0, 0.0, qn,
+                                sp, work.brk[i], work.fmodel[i], u[i])
 
 
 class SMCUnknown(Controller):
@@ -104,7 +91,7 @@ class SMCUnknown(Controller):
         return _control
 
     def diagnostics_kernel(self, plant):
-        return _diagnostics
+        return model_diagnostics
 
 
 SMC_UNKNOWN = register(SMCUnknown())

@@ -298,6 +298,26 @@ def inputs_from_model(b, fm, sp, g1, g3, g5, g6, r_x, r_y, u_i, add_thrust_terms
 
 
 @kernel(inline="always")
+def inputs_from_drift_model(q, cs, fx, fy, fz, qp, sp, b, fm, u_i):
+    """u of eq. 15 / 19 for one quad whose model f is the rigid body ``qp`` under the external
+    force (fx, fy, fz) [N] with Omega_r = 0 (exact under R3's default): the model f goes to
+    ``fm`` (surface order), the inputs to ``u_i``."""
+    f_z, f_y, f_phi, f_x, f_theta, f_psi, g1, g3, g5, g6, r_x, r_y = affine_terms(
+        q, cs, 0.0, fx, fy, fz, 0.0, qp)
+    f = surface_order(f_z, f_y, f_phi, f_x, f_theta, f_psi, sp.pairing)
+    for k in range(6):
+        fm[k] = f[k]
+    inputs_from_model(b, fm, sp, g1, g3, g5, g6, r_x, r_y, u_i, True)
+
+
+@kernel(inline="always")
+def model_diagnostics(p, t, y, trig, ref, z, work, plant, plant_work, u, out):
+    """The diagnostics kernel of a surface controller without a network whose model f is its
+    own (work.fmodel): SMC unknown, SMC known where the forces follow from the state."""
+    surface_diagnostics(y, trig, u, p.surf, work, plant, plant_work, False, z, 0, 0.0, out)
+
+
+@kernel(inline="always")
 def surface_diagnostics(y, trig, u, sp, work, plant, plant_work, model_is_true, z, h, gamma,
                         out):
     """The logged row (SURFACE_DIAGNOSTICS) of every quad of a surface controller.
