@@ -393,11 +393,9 @@ def load_result(path: str | Path):
         raise ResultError(f"{path}: a temporary file of an interrupted write, not a result")
     if not path.is_file():
         raise ResultError(f"{path}: no such file")
-    with xr.open_dataset(path, engine="netcdf4") as ds:
-        ours = "scenario" in ds.attrs and "position" in ds
-    if not ours:
+    with xr.open_dataset(path, engine="netcdf4") as opened:
+        ds = opened.load()
+    if "scenario" not in ds.attrs or "position" not in ds:
         raise ResultError(f"{path}: not a quadpayload result (no scenario and position)")
     check_run_folder(path.parent)
-
-    with xr.open_dataset(path, engine="netcdf4") as ds:
-        return ds.load()
+    return ds
