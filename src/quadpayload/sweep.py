@@ -56,7 +56,6 @@ from .metrics import compute_metrics, headline
 from .scenario import ScenarioError, load_scenario, scenario_yaml, validate
 from .yamlio import load_yaml
 
-CONTROLLERS = ("smc_known", "smc_unknown", "nsmc")
 STATUS_COMPLETED, STATUS_DIVERGED, STATUS_INVALID = "completed", "diverged", "invalid"
 DEFAULT_CHUNK = 32
 MAX_RUNS = 1_000_000   # a sweep plans in memory: beyond this, split it into several sweeps
