@@ -148,3 +148,31 @@ def outputs_and_rates(theta, off, sigma, s, adapt, f_hat, rate, rate_off):
             w_kj = theta[off + k * h + j]
             f_hat[k] += w_kj * sigma[j]
             rate[rate_off + k * h + j] = drives[k] * sigma[j] + leak * w_kj
+
+
+def rbf_centres(n_quads: int, hidden_units: int) -> np.ndarray:
+    """Centres of the Gaussian radial-basis network (``network.basis: rbf``), shaped like H.
+
+    Unit j is centred at ``c_j = -1 + 2 j / (h - 1)`` on every scaled input (the evenly spaced
+    grid of the adaptive neural control literature, e.g. J. Liu, *Radial Basis Function
+    Neural Network Control for Mechanical Systems*, Springer 2013, ch. 3), the bias input
+    excluded (its row is zero), the same for every quad.
+    """
+    h = hidden_units
+    grid = np.zeros(h) if h == 1 else np.linspace(-1.0, 1.0, h)
+    c = np.zeros((n_quads, N_IN, h))
+    c[:, :N_IN - 1, :] = grid
+    return c
+
+
+@kernel(inline="always")
+def rbf_activate(sigma, varpi, centre_norm2, inv_two_width2):
+    """Gaussian activations ``exp(-||varpi - c_j||^2 / (2 b^2))`` of one quad in place, from
+    ``sigma_j = c_j^T varpi`` (hidden_preactivation with the centres as H) and the norms:
+    ``||varpi - c_j||^2 = ||varpi||^2 - 2 c_j^T varpi + ||c_j||^2`` (bias input excluded)."""
+    v2 = 0.0
+    for m in range(N_IN - 1):
+        v2 += varpi[m] * varpi[m]
+    for j in range(sigma.shape[0]):
+        d2 = max(v2 - 2.0 * sigma[j] + centre_norm2[j], 0.0)
+        sigma[j] = np.exp(-d2 * inv_two_width2)

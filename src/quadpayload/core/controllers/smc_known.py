@@ -8,6 +8,11 @@ The law knows the true f, interconnection force included:
   the literal mapping couples them into one dense 2N x 2N system;
 - on a plant whose forces follow from the state alone (P2, the cables), it takes the true
   forces of the state (errata, cable plant).
+
+With ``tracking: tilt`` and ``force_estimate: model`` its own force enters the feed-forward: on
+P2 the force of the state, on P1 the interconnection force under the inputs of the previous
+evaluation (the force depends on the neighbours' inputs, which the feed-forward itself moves:
+that loop is stable only with a slow command filter, docs/controllers.md).
 """
 
 from __future__ import annotations
@@ -20,6 +25,7 @@ import numpy as np
 from quadpayload.core import layout as L
 from quadpayload.core.controllers.surfaces import (
     SURFACE_DIAGNOSTICS,
+    SURFACE_WORK_FIELDS,
     SurfaceControllerConfig,
     all_surfaces,
     inputs_from_drift_model,
@@ -28,6 +34,14 @@ from quadpayload.core.controllers.surfaces import (
     surface_diagnostics,
     surface_params,
     surface_work,
+)
+from quadpayload.core.controllers.tracking import (
+    FORCE_ESTIMATES,
+    clear_force_estimate,
+    copy_force_estimate,
+    extension_params,
+    extension_rates,
+    n_extension_states,
 )
 from quadpayload.core.dispatch import plant_forces
 from quadpayload.core.numerics import kernel, solve_in_place
@@ -41,13 +55,15 @@ class SMCKnownConfig(SurfaceControllerConfig):
 
     kind: Literal["smc_known"] = "smc_known"
 
+    force_estimates = ("none", "model", "measured")
 
-SMCKnownParams = namedtuple("SMCKnownParams", ["surf"])
+
+NONE = FORCE_ESTIMATES["none"]
+SMCKnownParams = namedtuple("SMCKnownParams", ["surf", "ext"])
 # gmodel: the input gains g3, g5 of the solved channels; col_*: the rank-one systems' columns;
 # u_solve: right-hand sides; dense, dense_rhs: the literal mapping's 2N x 2N system
-SMCKnownWork = namedtuple("SMCKnownWork", [
-    "e_pos", "e_vel", "s", "brk", "fmodel", "gmodel", "col_a", "col_b", "col_c", "u_solve",
-    "dense", "dense_rhs"])
+SMCKnownWork = namedtuple("SMCKnownWork", SURFACE_WORK_FIELDS + (
+    "gmodel", "col_a", "col_b", "col_c", "u_solve", "dense", "dense_rhs"))
 
 
 @kernel(inline="always")
@@ -72,7 +88,7 @@ def _control_paper(p, t, meas, trig, ref, z, work, plant, plant_work, u):
     sp = p.surf
     qp = plant.quad
     n = u.shape[0]
-    all_surfaces(meas, ref, sp, work, n)
+    all_surfaces(meas, ref, sp, p.ext, z, work, n)
     m = qp.m
     pairing = sp.pairing
     c_z = plant.sin_alpha / m
@@ -148,7 +164,17 @@ def _control_paper(p, t, meas, trig, ref, z, work, plant, plant_work, u):
 
 @kernel(inline="always")
 def _control_paper_entry(p, t, meas, trig, ref, z, work, plant, plant_work, u, z_rate):
+    ep = p.ext
+    n = u.shape[0]
+    if ep.n_states > 0 and ep.force_estimate != NONE:
+        # the interconnection force under the previous evaluation's inputs (module docstring)
+        plant_forces(plant, t, meas, work.u_prev, plant_work)
+        copy_force_estimate(plant_work.fext, work, n)
+    elif ep.n_states > 0:
+        clear_force_estimate(work, n)
     _control_paper(p, t, meas, trig, ref, z, work, plant, plant_work, u)
+    if ep.n_states > 0:
+        extension_rates(meas, trig, ref, z, work.s, ep, plant.quad, work, u, n, z_rate)
 
 
 @kernel(inline="always")
@@ -156,13 +182,20 @@ def _control_state_forces(p, t, meas, trig, ref, z, work, plant, plant_work, u, 
     """On a plant whose forces follow from the state: the true forces of the measured state."""
     n = u.shape[0]
     sp = p.surf
+    ep = p.ext
     qp = plant.quad
-    all_surfaces(meas, ref, sp, work, n)
+    all_surfaces(meas, ref, sp, ep, z, work, n)
     plant_forces(plant, t, meas, u, plant_work)
     fe = plant_work.fext
     for i in range(n):
         inputs_from_drift_model(meas[L.NX * i: L.NX * i + L.NX], trig[i], fe[i, 0], fe[i, 1],
                                 fe[i, 2], qp, sp, work.brk[i], work.fmodel[i], u[i])
+    if ep.n_states > 0:
+        if ep.force_estimate != NONE:
+            copy_force_estimate(fe, work, n)
+        else:
+            clear_force_estimate(work, n)
+        extension_rates(meas, trig, ref, z, work.s, ep, qp, work, u, n, z_rate)
 
 
 @kernel(inline="always")
@@ -181,7 +214,8 @@ class SMCKnown(Controller):
     diagnostics = SURFACE_DIAGNOSTICS
 
     def params(self, scenario, context):
-        return SMCKnownParams(surf=surface_params(scenario))
+        return SMCKnownParams(surf=surface_params(scenario),
+                              ext=extension_params(scenario, 0))
 
     def work(self, scenario, context):
         n = scenario.formation.n
@@ -190,6 +224,9 @@ class SMCKnown(Controller):
         return SMCKnownWork(**surface_work(n), gmodel=np.zeros((n, 4)), col_a=np.zeros(n),
                             col_b=np.zeros(n), col_c=np.zeros(n), u_solve=np.zeros((n, 4)),
                             dense=np.zeros((m, m)), dense_rhs=np.zeros(m))
+
+    def n_states(self, scenario):
+        return n_extension_states(scenario.controller, scenario.formation.n)
 
     def check_plant(self, plant):
         if plant.forces_depend_on_inputs and not isinstance(plant, PaperPlant):

@@ -1,6 +1,8 @@
 """SMC with unknown dynamics: eq. 19 with its typos fixed (z''_d in u1, x'_d in u2, a41 in u4)
 and the switching term of eq. 37. The controller's f is the nominal model (nominal quadrotor
-parameters, no interconnection force); ``eps_k sw(s_k)`` covers the rest."""
+parameters, no interconnection force); ``eps_k sw(s_k)`` covers the rest. With
+``switching: super_twisting`` the switching term is the second-order sliding mode of
+tracking.py, continuous in u, whose integral states are the controller's."""
 
 from __future__ import annotations
 
@@ -13,6 +15,7 @@ from quadpayload.config.fields import PositiveFloat, quantity
 from quadpayload.core import layout as L
 from quadpayload.core.controllers.surfaces import (
     SURFACE_DIAGNOSTICS,
+    SURFACE_WORK_FIELDS,
     EpsLike,
     SurfaceControllerConfig,
     all_surfaces,
@@ -22,10 +25,22 @@ from quadpayload.core.controllers.surfaces import (
     surface_params,
     surface_work,
 )
+from quadpayload.core.controllers.tracking import (
+    FORCE_ESTIMATES,
+    TwistingConfig,
+    clear_force_estimate,
+    copy_force_estimate,
+    extension_params,
+    extension_rates,
+    n_extension_states,
+    twisting_term,
+)
+from quadpayload.core.dispatch import plant_forces
 from quadpayload.core.numerics import kernel, switching
 from quadpayload.core.stages import Controller, register
 
-SWITCHING = {"sign": 0, "sat": 1, "tanh": 2}
+SWITCHING = {"sign": 0, "sat": 1, "tanh": 2, "super_twisting": 3}
+MEASURED = FORCE_ESTIMATES["measured"]
 
 
 class SMCUnknownConfig(SurfaceControllerConfig):
@@ -35,38 +50,53 @@ class SMCUnknownConfig(SurfaceControllerConfig):
     epsilon: EpsLike | None = quantity(
         None, "m/s^2, rad/s^2", "switching gains eps_1 (m/s^2), eps_2..4 (rad/s^2) of eq. 37; "
                                 "one number for all four; null: the gain profile")
-    switching: Literal["sign", "sat", "tanh"] = Field("sat", description="sw of eq. 37")
+    switching: Literal["sign", "sat", "tanh", "super_twisting"] = Field(
+        "sat", description="sw of eq. 37, or super_twisting (controller.twisting)")
     kappa: PositiveFloat = quantity(0.5, "m/s, rad/s", "boundary layer of sat / tanh (eq. 37), "
                                                        "in the unit of each s_k")
+    twisting: TwistingConfig = TwistingConfig()
 
 
 # surf: SurfaceParams; quad: the nominal QuadParams; eps1..4: switching gains; switching: 0
-# sign, 1 sat, 2 tanh; kappa: boundary layer
+# sign, 1 sat, 2 tanh, 3 super-twisting; kappa: boundary layer; ext: ExtensionParams
 SMCUnknownParams = namedtuple("SMCUnknownParams", [
-    "surf", "quad", "eps1", "eps2", "eps3", "eps4", "switching", "kappa"])
-SMCUnknownWork = namedtuple("SMCUnknownWork", ["e_pos", "e_vel", "s", "brk", "fmodel"])
+    "surf", "quad", "eps1", "eps2", "eps3", "eps4", "switching", "kappa", "ext"])
+SMCUnknownWork = namedtuple("SMCUnknownWork", SURFACE_WORK_FIELDS)
 
 
 @kernel(inline="always")
 def _control(p, t, meas, trig, ref, z, work, plant, plant_work, u, z_rate):
     n = u.shape[0]
     sp = p.surf
+    ep = p.ext
     qn = p.quad
-    all_surfaces(meas, ref, sp, work, n)
+    all_surfaces(meas, ref, sp, ep, z, work, n)
     sw = p.switching
     kappa = p.kappa
     e0, e1, e2, e3 = p.eps1, p.eps2, p.eps3, p.eps4
     for i in range(n):
         si = work.s[i]
         bi = work.brk[i]
-        bi[0] += e0 * switching(si[0], sw, kappa)
-        bi[1] += e1 * switching(si[1], sw, kappa)
-        bi[2] += e2 * switching(si[2], sw, kappa)
-        bi[3] += e3 * switching(si[3], sw, kappa)
+        if sw == 3:
+            v = work.st_v[i]
+            for k in range(4):
+                bi[k] += twisting_term(si[k], v[k], ep.k1, k)
+        else:
+            bi[0] += e0 * switching(si[0], sw, kappa)
+            bi[1] += e1 * switching(si[1], sw, kappa)
+            bi[2] += e2 * switching(si[2], sw, kappa)
+            bi[3] += e3 * switching(si[3], sw, kappa)
     for i in range(n):
         # the nominal model: no interconnection force
         inputs_from_drift_model(meas[L.NX * i: L.NX * i + L.NX], trig[i], 0.0, 0.0, 0.0, qn,
                                 sp, work.brk[i], work.fmodel[i], u[i])
+    if ep.n_states > 0:
+        if ep.force_estimate == MEASURED:
+            plant_forces(plant, t, meas, u, plant_work)
+            copy_force_estimate(plant_work.fext, work, n)
+        else:
+            clear_force_estimate(work, n)
+        extension_rates(meas, trig, ref, z, work.s, ep, qn, work, u, n, z_rate)
 
 
 class SMCUnknown(Controller):
@@ -84,10 +114,13 @@ class SMCUnknown(Controller):
         return SMCUnknownParams(
             surf=surface_params(scenario), quad=nominal_quad(scenario), eps1=eps[0],
             eps2=eps[1], eps3=eps[2], eps4=eps[3], switching=SWITCHING[c.switching],
-            kappa=float(c.kappa))
+            kappa=float(c.kappa), ext=extension_params(scenario, 0, eps))
 
     def work(self, scenario, context):
         return SMCUnknownWork(**surface_work(scenario.formation.n))
+
+    def n_states(self, scenario):
+        return n_extension_states(scenario.controller, scenario.formation.n)
 
     def control_kernel(self, plant):
         return _control

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from collections import namedtuple
-from typing import Literal
+from typing import ClassVar, Literal
 
 import numpy as np
 from pydantic import Field
@@ -21,6 +21,13 @@ from quadpayload.config.fields import NonNegFloat, Number, PositiveFloat, Sectio
 from quadpayload.config.parts import ControllerSection
 from quadpayload.config.schema import NominalParams
 from quadpayload.core import layout as L
+from quadpayload.core.controllers.tracking import (
+    EXTENSION_WORK_FIELDS,
+    IntegralConfig,
+    TiltConfig,
+    extension_work,
+    load_extension_states,
+)
 from quadpayload.core.numerics import kernel
 from quadpayload.core.plants.quadrotor import affine_terms, omega_r, quad_params
 from quadpayload.core.stages import Diagnostic
@@ -50,6 +57,12 @@ class SurfaceGains(Section):
                                                      "(null: R8)")
     a33: Number | None = quantity(None, "1", "coefficient of e_theta' in s3 (null: R8)")
     a34: Number | None = quantity(None, "1/s", "coefficient of e_theta in s3 (null: R8)")
+    a10: PositiveFloat | None = quantity(None, "1/s^2", "integral gain of s1 (surface: "
+                                                        "integral; null: integral.z_gain)")
+    a20: Number | None = quantity(None, "rad/(m s^2)", "integral gain of s2 (surface: "
+                                                       "integral; null: the quadruple pole)")
+    a30: Number | None = quantity(None, "rad/(m s^2)", "integral gain of s3 (surface: "
+                                                       "integral; null: the quadruple pole)")
     a41: PositiveFloat | None = quantity(None, "1", "coefficient of e_psi' in s4 (null: 2)")
     a42: PositiveFloat | None = quantity(None, "1/s", "coefficient of e_psi in s4 (null: 2)")
 
@@ -68,6 +81,21 @@ class SurfaceControllerConfig(ControllerSection):
         "standard", description="R7: s2 <-> (y, phi, u2), s3 <-> (x, theta, u3), or the printed "
                                 "s2 <-> (x, phi, u2), s3 <-> (y, theta, u3)")
     nominal: NominalParams = NominalParams()
+    tracking: Literal["paper", "tilt"] = Field(
+        "paper", description="paper: desired roll and pitch zero (eq. 13); tilt: from the force "
+                             "the quad must produce, through a command filter (controller.tilt)")
+    tilt: TiltConfig = TiltConfig()
+    surface: Literal["paper", "integral"] = Field(
+        "paper", description="paper: the surfaces of eq. 13; integral: an integral of the "
+                             "position error in s2, s3 (and s1 with integral.z), the coupled "
+                             "gains a quadruple pole at -lambda")
+    integral: IntegralConfig = IntegralConfig()
+    anti_windup: bool = Field(True, description="stop the integral, super-twisting and "
+                                                "adaptive states while a rotor command "
+                                                "saturates (rotor actuators only)")
+
+    # the force estimates of the tilt feed-forward this controller can give
+    force_estimates: ClassVar[tuple[str, ...]] = ("none", "measured")
 
     def gain_vector(self, which: str) -> tuple[float, float, float, float]:
         """eta (or epsilon, where the controller has it) as four floats, from the gain profile
@@ -81,15 +109,32 @@ class SurfaceControllerConfig(ControllerSection):
 
     @classmethod
     def check_scenario(cls, scenario) -> None:
-        """The coupled-surface gains exist and are Hurwitz for this plant and leader (R7, R8)."""
+        """The coupled-surface gains exist and are Hurwitz for this plant and leader (R7, R8);
+        the tilt feed-forward's force estimate exists for this controller and plant."""
+        from quadpayload.config.scenario import ScenarioError
+
         surface_coefficients(scenario)
+        c = scenario.controller
+        if c.tracking != "tilt":
+            return
+        est = c.tilt.force_estimate
+        if est not in cls.force_estimates:
+            raise ScenarioError(
+                f"controller.tilt.force_estimate: {est!r} is not available to controller "
+                f"{c.kind!r}; allowed: {', '.join(repr(e) for e in cls.force_estimates)}")
+        if est == "measured" and scenario.plant.model == "paper":
+            raise ScenarioError(
+                "controller.tilt.force_estimate: 'measured' needs a plant whose forces follow "
+                "from the state (a load cell on a cable); plant.model 'paper' has none; "
+                "allowed there: 'none', 'model' (smc_known)")
 
 
 # surface coefficients a_kj of eq. 13 (a13 = a14 = a43 = a44 = 0 are not stored), the reaching
 # gains eta_k and the channel pairing (R7: 0 standard, 1 paper)
+# a10, a20, a30: the integral gains (zero with surface: paper)
 SurfaceParams = namedtuple("SurfaceParams", [
-    "pairing", "a11", "a12", "a21", "a22", "a23", "a24", "a31", "a32", "a33", "a34",
-    "a41", "a42", "eta1", "eta2", "eta3", "eta4"])
+    "pairing", "a10", "a11", "a12", "a20", "a21", "a22", "a23", "a24", "a30", "a31", "a32",
+    "a33", "a34", "a41", "a42", "eta1", "eta2", "eta3", "eta4"])
 
 _F = ("f1", "f2", "f3", "f4", "f5", "f6")
 _S = ("s1", "s2", "s3", "s4")
@@ -143,15 +188,35 @@ def hover_couplings(g: float, psi: float, s_y: float, pairing: str) -> tuple[flo
     return g * math.sin(psi), g * math.sin(psi)
 
 
+def integral_surface_gains(lam: float, k: float) -> tuple[float, float, float, float, float]:
+    """Gains (a0, a1, a2, a3, a4) of an integral coupled surface
+    ``s = a1 e' + a2 e + a3 z' + a4 z + a0 int(e)`` (``surface: integral``).
+
+    On s = 0 the integral I of the position error obeys
+    ``a3 I'''' + a4 I''' + k a1 I'' + k a2 I' + k a0 I = 0`` (the R8 argument, one order up);
+    a quadruple pole at -lam with a3 = 1 gives
+
+        a3 = 1,  a4 = 4 lam,  a1 = 6 lam^2 / k,  a2 = 4 lam^3 / k,  a0 = lam^4 / k.
+    """
+    if lam <= 0.0:
+        raise ValueError(f"lambda: must be > 0, got {lam}")
+    if k == 0.0:
+        raise ValueError("the channel's hover coupling k is zero: no surface gains exist")
+    return lam**4 / k, 6.0 * lam**2 / k, 4.0 * lam**3 / k, 1.0, 4.0 * lam
+
+
 def surface_coefficients(s) -> dict[str, float]:
     """a_kj of eq. 13 for scenario ``s``: section 4 values, R8 for the coupled surfaces (at
-    the leader's initial yaw), then the overrides of ``controller.surfaces``."""
+    the leader's initial yaw; with ``surface: integral`` a quadruple pole and the integral
+    gains a_k0), then the overrides of ``controller.surfaces``."""
     from quadpayload.core.reference import initial_yaw
 
     c = s.controller
+    integral = c.surface == "integral"
     s_y = -1.0 if s.plant.y_sign == "rotation" else 1.0
     k2, k3 = hover_couplings(s.quadrotor.gravity, initial_yaw(s), s_y, c.pairing)
-    gains = dict(PAPER_SURFACE_GAINS, a13=0.0, a14=0.0, a43=0.0, a44=0.0)
+    gains = dict(PAPER_SURFACE_GAINS, a10=0.0, a20=0.0, a30=0.0, a13=0.0, a14=0.0, a43=0.0,
+                 a44=0.0)
     for name, k in (("a2", k2), ("a3", k3)):
         if abs(k) < 1e-12 * s.quadrotor.gravity:
             from quadpayload.config.scenario import ScenarioError
@@ -161,9 +226,22 @@ def surface_coefficients(s) -> dict[str, float]:
                 f"{initial_yaw(s):.4g} rad leaves surface s{name[1]} no hover coupling "
                 f"(k = {k:.3g}), so no gains exist (errata R7); allowed: pairing 'standard', "
                 "or a yaw whose coupling is not zero")
-        for j, value in enumerate(coupled_surface_gains(c.lambda_, k), start=1):
+        if integral:
+            values = integral_surface_gains(c.lambda_, k)
+            gains[f"{name}0"] = values[0]
+            values = values[1:]
+        else:
+            values = coupled_surface_gains(c.lambda_, k)
+        for j, value in enumerate(values, start=1):
             gains[f"{name}{j}"] = value
+    if integral and c.integral.z:
+        a11, a12 = gains["a11"], gains["a12"]
+        gains["a10"] = a12**2 / (4.0 * a11) if c.integral.z_gain is None else c.integral.z_gain
     gains.update({k: v for k, v in c.surfaces.model_dump().items() if v is not None})
+    if not integral:
+        gains.update(a10=0.0, a20=0.0, a30=0.0)
+    elif not c.integral.z:
+        gains["a10"] = 0.0
     for name, k in (("a2", k2), ("a3", k3)):
         check_coupled_hurwitz(name, gains, k)
     return gains
@@ -172,23 +250,26 @@ def surface_coefficients(s) -> dict[str, float]:
 def check_coupled_hurwitz(name: str, gains: dict[str, float], k: float) -> None:
     """Refuse coupled-surface gains whose sliding dynamics at hover are not Hurwitz (errata R8).
 
-    On s = 0 the position error obeys ``a3 E''' + a4 E'' + k a1 E' + k a2 E = 0``; by
-    Routh-Hurwitz a cubic is stable iff its coefficients share one sign and
-    ``a4 (k a1) > a3 (k a2)`` (for positive coefficients).
+    On s = 0 the position error obeys ``a3 E''' + a4 E'' + k a1 E' + k a2 E = 0`` (with an
+    integral term ``+ k a0 int(E)``, a quartic in its integral); the gains are refused unless
+    every root of that polynomial has a negative real part.
     """
     from quadpayload.config.scenario import ScenarioError
 
-    a1, a2, a3, a4 = (gains[f"{name}{j}"] for j in range(1, 5))
-    p3, p2, p1, p0 = a3, a4, k * a1, k * a2
-    sign = 1.0 if p3 > 0 else -1.0
-    p3, p2, p1, p0 = sign * p3, sign * p2, sign * p1, sign * p0
-    if not (min(p3, p2, p1, p0) > 0 and p2 * p1 > p3 * p0):
+    a0, a1, a2, a3, a4 = (gains[f"{name}{j}"] for j in range(5))
+    coefficients = [a3, a4, k * a1, k * a2] + ([k * a0] if a0 != 0.0 else [])
+    roots = np.roots(coefficients) if a3 != 0.0 else np.array([np.inf])
+    if not np.all(np.real(roots) < 0.0):
         ch = name[1]
+        powers = ("D^4", "D^3", "D^2", "D", "1")[5 - len(coefficients):]
+        terms = " ".join(f"{v:+.4g} {d}" for v, d in zip(coefficients, powers, strict=True))
+        first = 0 if a0 != 0.0 else 1
         raise ScenarioError(
-            f"controller.surfaces.{name}1..{name}4: the sliding dynamics of surface s{ch} are "
-            f"not Hurwitz at hover ({a3:.4g} E''' + {a4:.4g} E'' + {k * a1:.4g} E' + "
-            f"{k * a2:.4g} E = 0 needs coefficients of one sign and a{ch}4 k a{ch}1 > "
-            f"a{ch}3 k a{ch}2; k = {k:.4g})")
+            f"controller.surfaces.{name}{first}..{name}4: the sliding dynamics of surface "
+            f"s{ch} are not Hurwitz at hover ({terms} has a root with real part >= 0; "
+            f"k = {k:.4g}); "
+            "allowed: gains whose polynomial has all its roots in the left half-plane, e.g. "
+            "left null, placed from controller.lambda")
 
 
 def surface_params(s) -> SurfaceParams:
@@ -209,9 +290,13 @@ def nominal_quad(s):
 
 
 def surface_work(n: int) -> dict[str, np.ndarray]:
-    """Scratch arrays of every surface controller: errors, s, brackets, its model f."""
+    """Scratch arrays of every surface controller: errors, s, brackets, its model f, and those
+    of the extensions (tracking.py)."""
     return dict(e_pos=np.zeros((n, 3)), e_vel=np.zeros((n, 3)), s=np.zeros((n, 4)),
-                brk=np.zeros((n, 4)), fmodel=np.zeros((n, 6)))
+                brk=np.zeros((n, 4)), fmodel=np.zeros((n, 6)), **extension_work(n))
+
+
+SURFACE_WORK_FIELDS = ("e_pos", "e_vel", "s", "brk", "fmodel") + EXTENSION_WORK_FIELDS
 
 
 @kernel(inline="always")
@@ -242,45 +327,60 @@ def tracking_errors(y, refs, n, e_pos, e_vel):
 
 
 @kernel(inline="always")
-def _coupled(q, ref, e_pos, e_vel, ax, ang, a1, a2, a3, a4, eta):
-    """Surface s2 or s3 of eq. 13 and its bracket (see :func:`surfaces_and_brackets`)."""
-    e_ang = -q[ang]
-    e_ang_dot = -q[ang + 6]
-    s = a1 * e_vel[ax] + a2 * e_pos[ax] + a3 * e_ang_dot + a4 * e_ang
-    b = a1 * ref[L.R_ACC + ax] + a2 * e_vel[ax] + a4 * e_ang_dot + eta * s
+def _coupled(q, ref, e_pos, e_vel, ax, ang, att, a0, a1, a2, a3, a4, eta, e_int):
+    """Surface s2 or s3 of eq. 13 and its bracket (see :func:`surfaces_and_brackets`);
+    ``att`` = (zeta_d, zeta_d', zeta_d'') the desired angle and its rates."""
+    e_ang = att[0] - q[ang]
+    e_ang_dot = att[1] - q[ang + 6]
+    s = a1 * e_vel[ax] + a2 * e_pos[ax] + a3 * e_ang_dot + a4 * e_ang + a0 * e_int
+    b = (a1 * ref[L.R_ACC + ax] + a2 * e_vel[ax] + a3 * att[2] + a4 * e_ang_dot
+         + a0 * e_pos[ax] + eta * s)
     return s, b
 
 
 @kernel(inline="always")
-def surfaces_and_brackets(q, ref, e_pos, e_vel, sp, out_s, out_b):
+def surfaces_and_brackets(q, ref, e_pos, e_vel, sp, att_d, e_int, out_s, out_b, out_e):
     """Surfaces s1..s4 (eq. 13) of one quad and the f-free parts of the brackets of eq. 15.
 
     ``out_b[k]`` holds everything inside the brace of u_k except the terms with f:
-    ``b1 = a11 z''_d + a12 e_z' + eta1 s1``,
-    ``b2 = a21 p''_d + a22 e_p' + a23 zeta''_d + a24 e_zeta' + eta2 s2`` (likewise b3),
-    ``b4 = a41 psi''_d + a42 e_psi' + eta4 s4`` (errata, a41 in u4). Desired roll and pitch are
-    zero with zero derivatives; errors are desired - actual.
+    ``b1 = a11 z''_d + a12 e_z' + a10 e_z + eta1 s1``,
+    ``b2 = a21 p''_d + a22 e_p' + a23 zeta''_d + a24 e_zeta' + a20 e_p + eta2 s2`` (likewise
+    b3), ``b4 = a41 psi''_d + a42 e_psi' + eta4 s4`` (errata, a41 in u4). Errors are desired -
+    actual. The desired roll and pitch ``att_d`` = (phi_d, phi_d', phi_d'', theta_d, ...) are
+    zero with the paper's tracking (tracking.py gives them otherwise); ``e_int`` the integrals
+    of the surfaces' position errors (zero with the paper's surfaces), ``out_e`` receives those
+    errors (e_z, e_p of s2, e_p of s3, 0), whose integrals ``e_int`` are.
     """
     pairing = sp.pairing
+    ax2 = position_axis(0, pairing)
+    ax3 = position_axis(1, pairing)
     e_psi = ref[L.R_PSI] - q[L.PSI]
     e_psi_dot = ref[L.R_PSID] - q[L.PSID]
-    out_s[0] = sp.a11 * e_vel[2] + sp.a12 * e_pos[2]
-    out_b[0] = sp.a11 * ref[L.R_ACC + 2] + sp.a12 * e_vel[2] + sp.eta1 * out_s[0]
-    out_s[1], out_b[1] = _coupled(q, ref, e_pos, e_vel, position_axis(0, pairing), L.PHI,
-                                  sp.a21, sp.a22, sp.a23, sp.a24, sp.eta2)
-    out_s[2], out_b[2] = _coupled(q, ref, e_pos, e_vel, position_axis(1, pairing), L.THETA,
-                                  sp.a31, sp.a32, sp.a33, sp.a34, sp.eta3)
+    out_s[0] = sp.a11 * e_vel[2] + sp.a12 * e_pos[2] + sp.a10 * e_int[0]
+    out_b[0] = (sp.a11 * ref[L.R_ACC + 2] + sp.a12 * e_vel[2] + sp.a10 * e_pos[2]
+                + sp.eta1 * out_s[0])
+    out_s[1], out_b[1] = _coupled(q, ref, e_pos, e_vel, ax2, L.PHI, att_d[0:3], sp.a20,
+                                  sp.a21, sp.a22, sp.a23, sp.a24, sp.eta2, e_int[1])
+    out_s[2], out_b[2] = _coupled(q, ref, e_pos, e_vel, ax3, L.THETA, att_d[3:6], sp.a30,
+                                  sp.a31, sp.a32, sp.a33, sp.a34, sp.eta3, e_int[2])
     out_s[3] = sp.a41 * e_psi_dot + sp.a42 * e_psi
     out_b[3] = sp.a41 * ref[L.R_PSIDD] + sp.a42 * e_psi_dot + sp.eta4 * out_s[3]
+    out_e[0] = e_pos[2]
+    out_e[1] = e_pos[ax2]
+    out_e[2] = e_pos[ax3]
+    out_e[3] = 0.0
 
 
 @kernel(inline="always")
-def all_surfaces(y, ref, sp, work, n):
-    """Errors, surfaces and brackets of every quad into ``work`` (a surface controller's)."""
+def all_surfaces(y, ref, sp, ep, z, work, n):
+    """Errors, surfaces and brackets of every quad into ``work`` (a surface controller's), with
+    the extensions' states ``z`` (bundle ``ep``, tracking.py) read first."""
+    load_extension_states(z, ep, n, work)
     tracking_errors(y, ref, n, work.e_pos, work.e_vel)
     for i in range(n):
         surfaces_and_brackets(y[L.NX * i: L.NX * i + L.NX], ref[i], work.e_pos[i],
-                              work.e_vel[i], sp, work.s[i], work.brk[i])
+                              work.e_vel[i], sp, work.att_d[i], work.e_int[i], work.s[i],
+                              work.brk[i], work.e_surf[i])
 
 
 @kernel(inline="always")
