@@ -17,7 +17,7 @@ import yaml
 from pydantic import BaseModel, Tag, ValidationError
 
 from quadpayload.config.parts import ControllerSection, check_parts, controller_sections
-from quadpayload.config.schema import Scenario
+from quadpayload.config.schema import InitialState, Scenario
 from quadpayload.config.sensing import check_scenario as check_sensing
 from quadpayload.config.yamlio import load_yaml
 
@@ -321,6 +321,9 @@ def load_scenario(source: str | Path | dict, overrides: dict[str, Any] | None = 
     ----------
     source : shipped id (``quadpayload scenarios``), path to a YAML file, or a mapping.
     overrides : dotted keys to values, e.g. ``{"controller.kind": "nsmc", "sim.t_final": 10}``.
+        An override of ``formation.n`` drops inherited ``initial.quad_positions`` of another
+        length (every quad then starts on the ground under its formation position), unless the
+        overrides set the positions too.
     """
     if not isinstance(source, (str, Path, dict)):
         raise ScenarioError(f"a scenario is a shipped id, a YAML path or a mapping, got "
@@ -339,7 +342,22 @@ def load_scenario(source: str | Path | dict, overrides: dict[str, Any] | None = 
         data.setdefault("name", Path(str(source)).stem)
     for key, value in (overrides or {}).items():
         set_dotted(data, key, value)
+    _fit_start_to_team(data, overrides or {})
     return validate(data, origin)
+
+
+def _fit_start_to_team(data: dict, overrides: dict[str, Any]) -> None:
+    """Drop inherited start positions that an override of ``formation.n`` no longer fits."""
+    if "formation.n" not in overrides or "initial.quad_positions" in overrides:
+        return
+    initial = data.setdefault("initial", {})
+    n = overrides["formation.n"]
+    if not isinstance(initial, dict) or not isinstance(n, int):
+        return
+    positions = initial.get("quad_positions",
+                            InitialState.model_fields["quad_positions"].default)
+    if isinstance(positions, list) and len(positions) != n:
+        initial["quad_positions"] = None
 
 
 def scenario_yaml(scenario: Scenario) -> str:
