@@ -23,8 +23,9 @@ from quadpayload.config.scenario import load_scenario
 DOCS = Path(__file__).resolve().parents[1] / "docs"
 COMMANDS = ("run", "scenarios", "show", "reproduce", "plot", "export", "sweep", "keys")
 
-SHIPPED = ["cable-nsmc", "cable-smc-known", "cable-smc-unknown", "field-nsmc", "field-smc-known",
-           "field-smc-unknown", "paper-nsmc", "paper-smc-known", "paper-smc-unknown"]
+SHIPPED = ["cable-nsmc", "cable-nsmc-tilt", "cable-smc-known", "cable-smc-unknown",
+           "cable-smc-unknown-integral", "field-nsmc", "field-smc-known", "field-smc-unknown",
+           "paper-nsmc", "paper-smc-known", "paper-smc-unknown", "paper-smc-unknown-st"]
 AXES = {"x", "y", "z"}
 INPUTS = {"u1", "u2", "u3", "u4"}
 

@@ -29,7 +29,13 @@ from quadpayload.study.document import (
     claims_table,
 )
 from quadpayload.study.errata import BY_ID, ERRATA, TYPOS, docs_block
-from quadpayload.study.readme_table import BLOCK, main, readme_claims_table
+from quadpayload.study.readme_table import (
+    BLOCK,
+    COMPARISON_BLOCK,
+    main,
+    readme_claims_table,
+    readme_comparison_table,
+)
 from quadpayload.study.records import RunRecord
 from quadpayload.study.reproduce import LITERAL_VARIANTS, study_runs
 from quadpayload.study.verdicts import (
@@ -180,17 +186,29 @@ def test_readme_claims_block_is_current():
     assert len(table.splitlines()) == 2 + len(CLAIMS)
 
 
+def test_readme_comparison_block_is_current():
+    """README.md's comparison block is the table of the stored full study's comparison.csv."""
+    table = readme_comparison_table((DATA / "reproduce-comparison.csv").read_text())
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    assert render.replace_block(readme, COMPARISON_BLOCK, table) == readme
+    runs = {line.split(" | ")[0].strip("| ") for line in table.splitlines()[2:]}
+    assert {"paper-nsmc", "cable-nsmc", "tilt-nsmc", "cable-nsmc-tilt"} <= runs
+
+
 def test_readme_table_entry_point(tmp_path, capsys):
     results = tmp_path / "results"
     results.mkdir()
     (results / "claims.json").write_text((DATA / "reproduce-claims.json").read_text())
+    (results / "comparison.csv").write_text((DATA / "reproduce-comparison.csv").read_text())
     readme = tmp_path / "README.md"
-    readme.write_text("# x\n\n<!-- claims:start -->\nstale table\n<!-- claims:end -->\n\nrest\n")
+    readme.write_text("# x\n\n<!-- claims:start -->\nstale table\n<!-- claims:end -->\n\n"
+                      "<!-- comparison:start -->\n<!-- comparison:end -->\n\nrest\n")
     assert main([str(results), "--readme", str(readme), "--check"]) == 1
     assert "out of date" in capsys.readouterr().err
     assert main([str(results), "--readme", str(readme)]) == 0
     text = readme.read_text()
-    assert "stale table" not in text and text.endswith("<!-- claims:end -->\n\nrest\n")
+    assert "stale table" not in text and text.endswith("<!-- comparison:end -->\n\nrest\n")
+    assert "| cable-nsmc-tilt | P2 |" in text
     assert main([str(results), "--readme", str(readme), "--check"]) == 0
     readme.write_text("no markers\n")
     assert main([str(results), "--readme", str(readme)]) == 2

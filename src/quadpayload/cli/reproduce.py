@@ -30,6 +30,8 @@ def add_reproduce(commands) -> None:
                     "summary. Diverged runs are reported, not errors (exit code 0).")
     p.add_argument("--out", required=True, metavar="DIR", type=out_path, help="output folder")
     p.add_argument("--no-cable", action="store_true", help="skip the cable-plant (P2) runs")
+    p.add_argument("--no-beyond", action="store_true",
+                   help="skip the controllers beyond the paper (tilt, integral, super-twisting)")
     p.add_argument("--literal", action="store_true",
                    help="add the paper-literal variants (R7, R14, R13, R2, R5)")
     p.add_argument("--field", action="store_true",
@@ -56,12 +58,14 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     make_out_folder(args.out)
     command = " ".join(["quadpayload reproduce --out", str(args.out)]
                        + (["--no-cable"] if args.no_cable else [])
+                       + (["--no-beyond"] if args.no_beyond else [])
                        + (["--literal"] if args.literal else [])
                        + (["--field"] if args.field else [])
                        + ([f"--t-final {args.t_final:g}"] if args.t_final else [])
                        + [f"--jobs {args.jobs}"] + [f"--only {r}" for r in only])
     try:
-        study = reproduce(args.out, cable=not args.no_cable, literal=args.literal,
+        study = reproduce(args.out, cable=not args.no_cable, beyond=not args.no_beyond,
+                          literal=args.literal,
                           field_runs=args.field,
                           t_final=args.t_final, jobs=args.jobs, only=only or None,
                           formats=args.formats, all_figures=args.all_figures,

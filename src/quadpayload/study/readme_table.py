@@ -1,9 +1,11 @@
-"""The README's claims table (claim | ours | verdict), drawn from a study's evaluated claims.
+"""The README's generated tables: the claims (claim | ours | verdict), judged again from a
+study's ``claims.json``, and the comparison of every controller, from its ``comparison.csv``.
 
-``python -m quadpayload.study.readme_table RESULTS_DIR [--check] [--readme README.md]`` judges
-the claims again, by the current rules, from ``RESULTS_DIR/claims.json`` (what ``quadpayload
-reproduce`` wrote) and rewrites the block between ``<!-- claims:start -->`` and
-``<!-- claims:end -->`` of the README, or with ``--check`` exits 1 when it is out of date.
+``python -m quadpayload.study.readme_table RESULTS_DIR [--check] [--readme README.md]`` rewrites
+the blocks between ``<!-- claims:start -->`` / ``<!-- claims:end -->`` and
+``<!-- comparison:start -->`` / ``<!-- comparison:end -->`` of the README from what
+``quadpayload reproduce`` wrote to RESULTS_DIR, or with ``--check`` exits 1 when one is out of
+date.
 """
 
 from __future__ import annotations
@@ -13,12 +15,15 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from quadpayload.study.beyond import read_comparison_csv
 from quadpayload.study.claims import judge_stored_claims
-from quadpayload.study.document import claims_table
+from quadpayload.study.document import Table, claims_table
 from quadpayload.study.render import markdown_blocks, update_block
+from quadpayload.study.summary import fmt
 from quadpayload.study.verdicts import ClaimResult
 
 BLOCK = "claims"
+COMPARISON_BLOCK = "comparison"
 README_HEADINGS = {"claim": "paper claim (section 4)", "ours": "ours", "verdict": "verdict"}
 
 
@@ -34,6 +39,26 @@ def readme_block(results_dir: str | Path) -> str:
     return readme_claims_table(judge_stored_claims(text))
 
 
+def readme_comparison_table(csv_text: str) -> str:
+    """The comparison of every controller (a study's ``comparison.csv``) as a compact Markdown
+    table: steady errors, payload error, closest approach, peak thrust, chattering."""
+    rows = [[r["run"], r["plant"], r["controller"], r["status"],
+             "/".join(fmt(r[f"steady_e{a}_m"], 3) for a in "xyz"),
+             fmt(r["payload_steady_m"], 3), fmt(r["min_quad_distance_m"], 2),
+             fmt(r["min_quad_distance_after_transient_m"], 2), fmt(r["peak_u1_n"], 1),
+             fmt(r["tv_u123_per_s"], 3)] for r in read_comparison_csv(csv_text)]
+    header = ("run", "plant", "controller", "status", "steady |e| x/y/z [m]",
+              "payload steady |e| [m]", "min quad-quad [m]", "after 20 s [m]",
+              "peak u1 [N]", "TV u1..u3 [N/s]")
+    return markdown_blocks([Table(header, rows)])
+
+
+def readme_comparison_block(results_dir: str | Path) -> str:
+    """The README's comparison block for the study in ``results_dir``."""
+    return readme_comparison_table(
+        (Path(results_dir) / "comparison.csv").read_text(encoding="utf-8"))
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m quadpayload.study.readme_table",
                                 description="rewrite the claims table of the README from a "
@@ -45,11 +70,13 @@ def main(argv: Sequence[str] | None = None) -> int:
                    help="only check that the block is current (exit 1 if not)")
     args = p.parse_args(argv)
     try:
-        content = readme_block(args.results)
+        blocks = {BLOCK: readme_block(args.results),
+                  COMPARISON_BLOCK: readme_comparison_block(args.results)}
     except OSError as exc:
         print(f"{args.results}: {exc.strerror or exc}", file=sys.stderr)
         return 2
-    return update_block(args.readme, BLOCK, content, check=args.check)
+    return max(update_block(args.readme, name, content, check=args.check)
+               for name, content in blocks.items())
 
 
 if __name__ == "__main__":

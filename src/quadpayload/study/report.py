@@ -1,6 +1,6 @@
 """The study's report, assembled as a :class:`~quadpayload.study.document.Document` from the
 runs' records and metrics, and the files it is written to: ``summary.csv``, ``claims.json``,
-``report.md`` and a self-contained ``report.html``.
+``comparison.csv``, ``report.md`` and a self-contained ``report.html``.
 
 Nothing here is a number typed in by hand: every "ours" is taken from a run's ``metrics.json``
 (``metrics.compute_metrics``) or from its resolved scenario, every verdict is given by the
@@ -18,6 +18,7 @@ from typing import Any
 
 from quadpayload.sim.store import atomic_write
 from quadpayload.study import render
+from quadpayload.study.beyond import beyond_sections, comparison_csv_text, comparison_rows
 from quadpayload.study.claims import evaluate_claims
 from quadpayload.study.document import (
     BulletList,
@@ -330,7 +331,7 @@ def build_report(records: list[RunRecord], meta: dict[str, Any],
                       "paper's values are quoted from its text.")
     sections = [_setup(records, meta), _resolutions(), _claims(claims), _summary(records),
                 *_safety(records), *_identifiability(records), *_literal(records, by_id),
-                *_field(records),
+                *_field(records), *beyond_sections(records),
                 _figures(records, meta)]
     return Document(TITLE, [intro], sections)
 
@@ -345,6 +346,8 @@ def write_report(out: Path, records: list[RunRecord], meta: dict[str, Any]) -> d
     claims = evaluate_claims({r.run_id: r for r in records})
     doc = build_report(records, meta, claims)
     return {"summary": _write_text(out / "summary.csv", summary_csv_text(records)),
+            "comparison": _write_text(out / "comparison.csv",
+                                      comparison_csv_text(comparison_rows(records))),
             "claims": _write_text(out / "claims.json", claims_json(claims)),
             "report_md": _write_text(out / "report.md", render.markdown(doc)),
             "report_html": _write_text(out / "report.html", render.html(doc, out, PAGE_TITLE))}

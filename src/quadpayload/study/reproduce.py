@@ -10,6 +10,9 @@ Runs (ids are the folder names under the output folder):
 - ``chatter-smc-known``, ``chatter-smc-unknown``, ``chatter-nsmc``: the chattering study of
   errata, paper claims, the three paper scenarios with a 100 Hz zero-order-hold controller and the
   ``paper-magnitudes`` gains (eta = eps = 50);
+- ``tilt-*``, ``cable-*-tilt``, ``cable-smc-unknown-integral``, ``chatter-smc-unknown-sign``,
+  ``chatter-smc-unknown-st``: the controllers beyond the paper (:mod:`quadpayload.study.beyond`;
+  ``beyond=False`` skips them);
 - with ``literal=True``, one ``literal-*`` run per printed choice that docs/errata.md corrects (R7,
 R14,
   R13, R2, R5), each ``paper-nsmc`` with only that choice switched back to the print (the
@@ -53,6 +56,7 @@ from typing import Any
 
 from quadpayload.config.scenario import load_scenario, scenario_yaml
 from quadpayload.sim.store import package_version
+from quadpayload.study.beyond import BEYOND_FIGURES, BEYOND_RUNS
 from quadpayload.study.claims import evaluate_claims
 from quadpayload.study.errata import BY_ID, Erratum
 from quadpayload.study.records import RunRecord
@@ -68,7 +72,7 @@ LITERAL_BASE = "paper-nsmc"
 # the printed choices the literal runs restore, in the order they are run and reported
 LITERAL_VARIANTS: tuple[Erratum, ...] = tuple(BY_ID[r] for r in ("R7", "R14", "R13", "R2",
                                                                   "R5"))
-GROUP_TITLES = {"paper": "paper (P1)", "cable": "cable plant (P2)",
+GROUP_TITLES = {"paper": "paper (P1)", "cable": "cable plant (P2)", "beyond": "beyond the paper",
                 "chatter": "100 Hz ZOH, eta = eps = 50", "field": "field conditions"}
 
 # per-run figures of the default study (a lean set; all_figures=True draws all of them).
@@ -108,8 +112,8 @@ class RunSpec:
     figures: tuple[str, ...] | None = None    # None: every figure that applies
 
 
-def study_runs(*, cable: bool = True, literal: bool = False,
-               field_runs: bool = False) -> list[RunSpec]:
+def study_runs(*, cable: bool = True, literal: bool = False, field_runs: bool = False,
+               beyond: bool = True) -> list[RunSpec]:
     """The runs of the study in the order they are reported."""
     runs: list[RunSpec] = []
     for key, label in CONTROLLER_LABELS.items():
@@ -123,6 +127,11 @@ def study_runs(*, cable: bool = True, literal: bool = False,
         runs.append(RunSpec(f"chatter-{key}", f"paper-{key}", dict(CHATTER_OVERRIDES), "chatter",
                             label, f"chattering study: {label}, 100 Hz zero-order hold, "
                                    f"eta = eps = 50"))
+    if beyond:
+        for run_id, source, over, label, purpose in BEYOND_RUNS:
+            if cable or not run_id.startswith("cable-"):
+                runs.append(RunSpec(run_id, source, dict(over), "beyond", label, purpose,
+                                    figures=BEYOND_FIGURES))
     if literal:
         for e in LITERAL_VARIANTS:
             runs.append(RunSpec(e.literal.run_id, LITERAL_BASE, dict(e.literal.override),
@@ -191,7 +200,8 @@ class _Progress:
 
 
 def reproduce(out: str | Path, *, cable: bool = True, literal: bool = False,
-              field_runs: bool = False, t_final: float | None = None, jobs: int = 2,
+              field_runs: bool = False, beyond: bool = True, t_final: float | None = None,
+              jobs: int = 2,
               only: Sequence[str] | None = None,
               runs: Sequence[RunSpec] | None = None, formats: Sequence[str] = ("png", "pdf"),
               all_figures: bool = False, progress: bool = False, command: str = "",
@@ -200,8 +210,9 @@ def reproduce(out: str | Path, *, cable: bool = True, literal: bool = False,
 
     Parameters
     ----------
-    cable, literal, field_runs : include the cable-plant runs / the paper-literal variants / the
-        field-* runs (the controllers under field conditions).
+    cable, literal, field_runs, beyond : include the cable-plant runs / the paper-literal
+        variants / the field-* runs (the controllers under field conditions) / the controllers
+        beyond the paper.
     t_final : shortens every run (``sim.t_final``), e.g. for tests; default the scenarios' 120 s.
     jobs : worker processes (1: everything in this process).
     only : restrict to these run ids (after ``cable`` / ``literal`` selection).
@@ -212,7 +223,7 @@ def reproduce(out: str | Path, *, cable: bool = True, literal: bool = False,
     start = time.perf_counter()
     out = Path(out)
     specs = list(runs) if runs is not None else study_runs(cable=cable, literal=literal,
-                                                                   field_runs=field_runs)
+                                                           field_runs=field_runs, beyond=beyond)
     if only:
         unknown = sorted(set(only) - {s.run_id for s in specs})
         if unknown:

@@ -1,0 +1,262 @@
+"""Beyond the paper: the controllers that make the errors go to zero (docs/controllers.md),
+their runs in the study, their claims (targets, not the paper's values) and the comparison of
+every controller on P1 and P2.
+
+The runs are data (:data:`BEYOND_RUNS`); :mod:`quadpayload.study.reproduce` turns them into its
+run list, the report calls :func:`beyond_sections`. The comparison table is also written as
+``comparison.csv``, which the README's comparison block is generated from
+(:mod:`quadpayload.study.readme_table`).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+from quadpayload.study.document import Paragraph, Section, claims_table, status_tone, toned_table
+from quadpayload.study.records import RunRecord
+from quadpayload.study.summary import fmt
+from quadpayload.study.verdicts import (
+    Claim,
+    ClaimResult,
+    Each,
+    Facts,
+    Part,
+    Read,
+    at_most,
+    judge,
+    measure,
+    worst,
+)
+
+TILT = {"controller.tracking": "tilt"}
+CHATTER = {"sim.control": "sampled", "sim.control_rate": 100,
+           "controller.gains": "paper-magnitudes", "sim.log_interval": 0.01}
+
+# (run id, shipped scenario, overrides, label, purpose), in the order they are reported
+BEYOND_RUNS: tuple[tuple[str, str, dict[str, Any], str, str], ...] = (
+    ("tilt-smc-known", "paper-smc-known", TILT, "SMC known, tilt",
+     "P1, tilt feed-forward without a force estimate"),
+    ("tilt-smc-unknown", "paper-smc-unknown", TILT, "SMC unknown, tilt",
+     "P1, tilt feed-forward without a force estimate"),
+    ("tilt-nsmc", "paper-nsmc", TILT, "NSMC, tilt",
+     "P1, tilt feed-forward without a force estimate"),
+    ("cable-smc-known-tilt", "cable-smc-known",
+     {**TILT, "controller.tilt.force_estimate": "model"}, "SMC known, tilt (model force)",
+     "P2, tilt feed-forward with the known cable force"),
+    ("cable-nsmc-tilt", "cable-nsmc-tilt", {}, "NSMC residual, tilt (network force)",
+     "P2, hybrid NSMC whose force estimate sets the tilt"),
+    ("cable-smc-unknown-integral", "cable-smc-unknown-integral", {},
+     "SMC unknown, integral surfaces", "P2, integral sliding surfaces"),
+    ("chatter-smc-unknown-sign", "paper-smc-unknown", {**CHATTER, "controller.switching": "sign"},
+     "SMC unknown, sign", "100 Hz ZOH, eta = eps = 50, sign switching"),
+    ("chatter-smc-unknown-st", "paper-smc-unknown-st", dict(CHATTER),
+     "SMC unknown, super-twisting", "100 Hz ZOH, eta = eps = 50, super-twisting"),
+)
+BEYOND_FIGURES = ("position_error", "inputs")
+
+TILT_P1 = ("tilt-smc-known", "tilt-smc-unknown", "tilt-nsmc")
+ST, SAT, SIGN = "chatter-smc-unknown-st", "chatter-smc-unknown", "chatter-smc-unknown-sign"
+
+
+def _worst_each(name: str, runs: Sequence[str], metric: str, *components: str) -> Read:
+    return Read(name, tuple(runs), metric, components, by_run=True)
+
+
+def _all_at_most(name: str, key: str):
+    """Every run's value (a by-run mapping) <= tol[key]."""
+    return lambda f: bool(f[name]) and max(f[name].values()) <= f.tol[key]
+
+
+def _twisting_smooth(f: Facts) -> bool:
+    """Super-twisting's total variation at least tol[ratio] times below sat's and sign's."""
+    return f["tv_st"] * f.tol["ratio"] <= min(f["tv_sat"], f["tv_sign"])
+
+
+def _twisting_accurate(f: Facts) -> bool:
+    """Its steady errors no worse than the better of sat and sign (1 % or 1 mm slack)."""
+    return f["e_st"] <= min(f["e_sat"], f["e_sign"]) * 1.01 + 1e-3
+
+
+TILT_REMOVES_OFFSET = Claim(
+    id="tilt-p1",
+    text="tracking: tilt removes the structural offset on P1 for all three controllers",
+    paper="steady |e_x|, |e_y| <= 0.01 m (the paper's surfaces: 0.91 m, 0.27 m)",
+    tolerance={"xy": 0.01},
+    needs=TILT_P1,
+    reads=(_worst_each("exy", TILT_P1, "steady_error_m", "x", "y"),),
+    ours=(Each("exy", "{run} {value:.4f} m", prefix="worst steady |e_x|, |e_y|: "),),
+    parts=(Part(_all_at_most("exy", "xy"),
+                "the desired roll and pitch balance the drag at the desired velocity under the "
+                "commanded thrust (force_estimate: none); on P1 the neighbours' inputs act "
+                "horizontally only while they are non-zero, so no force estimate is needed",
+                "an offset above {tol_xy:g} m remains"),),
+)
+
+NSMC_TILT = Claim(
+    id="nsmc-tilt-p2",
+    text="hybrid NSMC with tilt from its force estimate carries the payload on P2",
+    paper="steady |e_x|, |e_y| <= 0.08 m, |e_z| <= 0.01 m",
+    tolerance={"xy": 0.08, "z": 0.01},
+    needs=("cable-nsmc-tilt", "cable-nsmc"),
+    reads=(worst("exy", "cable-nsmc-tilt", "steady_error_m", "x", "y"),
+           worst("ez", "cable-nsmc-tilt", "steady_error_m", "z"),
+           worst("exy_paper", "cable-nsmc", "steady_error_m", "x", "y")),
+    ours=("worst steady |e_x|, |e_y| {exy:.3f} m, |e_z| {ez:.4f} m (the paper's surfaces: "
+          "{exy_paper:.2f} m)",),
+    parts=(Part(at_most("exy", "xy"), "x, y within {tol_xy:g} m",
+                "x, y: {exy:.3f} m above {tol_xy:g} m"),
+           Part(at_most("ez", "z"), "z within {tol_z:g} m", "z: {ez:.4f} m above {tol_z:g} m")),
+    noted=("cable-nsmc-tilt",),
+)
+
+INTEGRAL = Claim(
+    id="integral-p2",
+    text="integral sliding surfaces remove the offset of the SMC with unknown dynamics on P2",
+    paper="steady |e_x|, |e_y| <= 0.03 m",
+    tolerance={"xy": 0.03},
+    needs=("cable-smc-unknown-integral",),
+    reads=(worst("exy", "cable-smc-unknown-integral", "steady_error_m", "x", "y"),
+           worst("ez", "cable-smc-unknown-integral", "steady_error_m", "z")),
+    ours=("worst steady |e_x|, |e_y| {exy:.4f} m (|e_z| {ez:.3f} m: integral.z is off)",),
+    parts=(Part(at_most("exy", "xy"), "x, y within {tol_xy:g} m",
+                "x, y: {exy:.3f} m above {tol_xy:g} m"),),
+    noted=("cable-smc-unknown-integral",),
+)
+
+TWISTING = Claim(
+    id="super-twisting",
+    text="super-twisting is continuous where sign and sat chatter (100 Hz ZOH, eta = eps = 50)",
+    paper="TV of u1..u3 >= 10x below sat's and sign's, steady errors no worse",
+    tolerance={"ratio": 10.0},
+    needs=(ST, SAT, SIGN),
+    reads=(worst("tv_st", ST, "chattering_tv_per_s", "u1", "u2", "u3"),
+           worst("tv_sat", SAT, "chattering_tv_per_s", "u1", "u2", "u3"),
+           worst("tv_sign", SIGN, "chattering_tv_per_s", "u1", "u2", "u3"),
+           worst("e_st", ST, "steady_error_m", "x", "y", "z"),
+           worst("e_sat", SAT, "steady_error_m", "x", "y", "z"),
+           worst("e_sign", SIGN, "steady_error_m", "x", "y", "z")),
+    ours=("TV of u1..u3: super-twisting {tv_st:.3g} N/s, sat {tv_sat:.3g}, sign {tv_sign:.3g}; "
+          "worst steady |e| {e_st:.3f} / {e_sat:.3f} / {e_sign:.3f} m",),
+    parts=(Part(_twisting_smooth, "at least {tol_ratio:g}x smoother",
+                "less than {tol_ratio:g}x smoother"),
+           Part(_twisting_accurate, "steady errors no worse",
+                "steady errors worse than sat's or sign's")),
+)
+
+BEYOND_CLAIMS: tuple[Claim, ...] = (TILT_REMOVES_OFFSET, NSMC_TILT, INTEGRAL, TWISTING)
+CLAIM_HEADINGS = {"claim": "claim (beyond the paper)", "paper": "target", "ours": "ours",
+                  "verdict": "verdict", "reason": "reason"}
+
+
+def evaluate_beyond(records: Mapping[str, RunRecord]) -> list[ClaimResult]:
+    """The claims of this section from the runs (missing runs: "not evaluated")."""
+    return [judge(c, measure(c, records)) for c in BEYOND_CLAIMS]
+
+
+# --- the comparison of every controller ---------------------------------------------------------
+
+COMPARISON_COLUMNS = (
+    "run", "plant", "controller", "status", "steady_ex_m", "steady_ey_m", "steady_ez_m",
+    "rms_ex_m", "rms_ey_m", "rms_ez_m", "payload_steady_m", "payload_rms_m",
+    "min_quad_distance_m", "min_quad_distance_after_transient_m", "peak_u1_n", "steady_u1_n",
+    "tv_u123_per_s")
+COMPARISON_HEADINGS = (
+    "run", "plant", "controller", "status", "steady |e_x| [m]", "steady |e_y| [m]",
+    "steady |e_z| [m]", "RMS e_x [m]", "RMS e_y [m]", "RMS e_z [m]", "payload steady |e| [m]",
+    "payload RMS |e| [m]", "min quad-quad [m]", "min quad-quad after 20 s [m]", "peak u1 [N]",
+    "steady u1 [N]", "TV u1..u3 [N/s]")
+COMPARED_GROUPS = ("paper", "cable", "beyond")
+
+
+def _norm(block: Mapping[str, float] | None) -> float | None:
+    if not block:
+        return None
+    return sum(float(block[a]) ** 2 for a in "xyz") ** 0.5
+
+
+def comparison_rows(records: Sequence[RunRecord]) -> list[dict[str, Any]]:
+    """One row per continuous-time run of the paper, cable and beyond groups (the sampled
+    chattering runs are compared in the super-twisting claim instead)."""
+    rows = []
+    for r in records:
+        if r.group not in COMPARED_GROUPS or not r.has_metrics:
+            continue
+        s = r.scenario
+        if s is not None and s.sim.control == "sampled":
+            continue
+        m = r.metrics
+        payload = m.get("payload") or {}
+        after = [q.get("min_quad_distance_after_transient_m") for q in m["quads"]]
+        rows.append({
+            "run": r.run_id, "plant": "P1" if s is not None and s.plant.model == "paper"
+            else "P2", "controller": r.label, "status": r.status,
+            "steady_ex_m": r.worst("steady_error_m", "x"),
+            "steady_ey_m": r.worst("steady_error_m", "y"),
+            "steady_ez_m": r.worst("steady_error_m", "z"),
+            "rms_ex_m": r.worst("rms_error_m", "x"), "rms_ey_m": r.worst("rms_error_m", "y"),
+            "rms_ez_m": r.worst("rms_error_m", "z"),
+            "payload_steady_m": _norm(payload.get("steady_error_m")),
+            "payload_rms_m": _norm(payload.get("rms_error_m")),
+            "min_quad_distance_m": m.get("min_quad_distance_m"),
+            "min_quad_distance_after_transient_m": (
+                m.get("min_quad_distance_after_transient_m")
+                if "min_quad_distance_after_transient_m" in m
+                else (min(a for a in after if a is not None) if any(a is not None for a in after)
+                      else None)),
+            "peak_u1_n": r.worst("peak_abs_u", "u1"), "steady_u1_n": r.worst("steady_abs_u", "u1"),
+            "tv_u123_per_s": r.worst("chattering_tv_per_s", "u1", "u2", "u3")})
+    return rows
+
+
+def comparison_csv_text(rows: Sequence[Mapping[str, Any]]) -> str:
+    """``comparison.csv``: :data:`COMPARISON_COLUMNS`, numbers to 6 significant digits."""
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(COMPARISON_COLUMNS)
+    for row in rows:
+        w.writerow(["" if row[c] is None else f"{row[c]:.6g}" if isinstance(row[c], float)
+                    else row[c] for c in COMPARISON_COLUMNS])
+    return buf.getvalue()
+
+
+def read_comparison_csv(text: str) -> list[dict[str, Any]]:
+    """The rows of a ``comparison.csv`` (numbers as floats, empty cells as None)."""
+    rows = []
+    for raw in csv.DictReader(io.StringIO(text)):
+        rows.append({k: (None if v == "" else v if k in ("run", "plant", "controller", "status")
+                         else float(v)) for k, v in raw.items()})
+    return rows
+
+
+def comparison_table(rows: Sequence[Mapping[str, Any]]):
+    """The comparison as a document table (worst quad per column)."""
+    body = [[row["run"], row["plant"], row["controller"], row["status"],
+             *(fmt(row[c], 3) for c in COMPARISON_COLUMNS[4:14]),
+             fmt(row["peak_u1_n"], 1), fmt(row["steady_u1_n"], 2),
+             fmt(row["tv_u123_per_s"], 3)] for row in rows]
+    return toned_table(COMPARISON_HEADINGS, body, {"status": status_tone})
+
+
+def beyond_sections(records: Sequence[RunRecord]) -> list[Section]:
+    """The report's "Beyond the paper" section (empty when none of its runs ran)."""
+    if not any(r.group == "beyond" for r in records):
+        return []
+    by_id = {r.run_id: r for r in records}
+    return [Section("Beyond the paper: controllers that carry the payload", [
+        Paragraph("The paper's surfaces hold the desired roll and pitch at zero, so every quad "
+                  "keeps the steady tilt it needs against drag and the interconnection or cable "
+                  "force as a position error (errata, the structural offset). The opt-in "
+                  "extensions of docs/controllers.md remove it: a tilt feed-forward through a "
+                  "command filter (tracking: tilt), a hybrid NSMC whose residual network "
+                  "estimates the external force (network.mode: residual), integral sliding "
+                  "surfaces (surface: integral) and super-twisting switching. The targets are "
+                  "the project's, not the paper's."),
+        claims_table(evaluate_beyond(by_id), headings=CLAIM_HEADINGS),
+        Paragraph("Every controller on P1 and P2 (worst quad per column; steady = mean over "
+                  "the last 20 s; the payload columns are the norm of the payload's position "
+                  "error, P2 only; TV = total variation per second after 20 s). "
+                  "`comparison.csv` holds the same table."),
+        comparison_table(comparison_rows(records))])]
