@@ -57,6 +57,18 @@ BEYOND_RUNS: tuple[tuple[str, str, dict[str, Any], str, str], ...] = (
 )
 BEYOND_FIGURES = ("position_error", "inputs")
 
+NSMC_TILT_KEYS = {"controller.tracking": "tilt", "controller.tilt.force_estimate": "network",
+                  "controller.network.mode": "residual"}
+# the controllers beyond the paper under field conditions (reproduce --field)
+FIELD_RUNS: tuple[tuple[str, str, dict[str, Any], str, str], ...] = (
+    ("field-nsmc-tilt", "field-nsmc", NSMC_TILT_KEYS, "NSMC residual, tilt",
+     "the hybrid NSMC with tilt under field conditions"),
+    ("field-nsmc-tilt-integral", "field-nsmc",
+     {**NSMC_TILT_KEYS, "controller.surface": "integral", "controller.lambda": 1.0},
+     "NSMC residual, tilt, integral (lambda = 1)",
+     "the hybrid NSMC with tilt and integral surfaces under field conditions"),
+)
+
 TILT_P1 = ("tilt-smc-known", "tilt-smc-unknown", "tilt-nsmc")
 ST, SAT, SIGN = "chatter-smc-unknown-st", "chatter-smc-unknown", "chatter-smc-unknown-sign"
 

@@ -56,7 +56,7 @@ from typing import Any
 
 from quadpayload.config.scenario import load_scenario, scenario_yaml
 from quadpayload.sim.store import package_version
-from quadpayload.study.beyond import BEYOND_FIGURES, BEYOND_RUNS
+from quadpayload.study.beyond import BEYOND_FIGURES, BEYOND_RUNS, FIELD_RUNS
 from quadpayload.study.claims import evaluate_claims
 from quadpayload.study.errata import BY_ID, Erratum
 from quadpayload.study.records import RunRecord
@@ -141,6 +141,9 @@ def study_runs(*, cable: bool = True, literal: bool = False, field_runs: bool = 
         for key, label in CONTROLLER_LABELS.items():
             runs.append(RunSpec(f"field-{key}", f"field-{key}", {}, "field", label,
                                 f"{label} under field conditions", figures=FIELD_FIGURES))
+        for run_id, source, over, label, purpose in FIELD_RUNS:
+            runs.append(RunSpec(run_id, source, dict(over), "field", label, purpose,
+                                figures=FIELD_FIGURES))
     return [_with_figures(r) for r in runs]
 
 
