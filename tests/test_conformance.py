@@ -17,6 +17,20 @@ def test_every_registered_controller_conforms(kind):
     assert any("diagnostics logged" in p for p in passed)
 
 
+@pytest.mark.parametrize(("kind", "overrides"), [
+    ("smc_known", {"controller.tracking": "tilt", "controller.tilt.force_estimate": "model"}),
+    ("smc_unknown", {"controller.surface": "integral", "controller.switching": "super_twisting",
+                     "controller.tracking": "tilt"}),
+    ("nsmc", {"controller.tracking": "tilt", "controller.network.mode": "residual",
+              "controller.network.basis": "rbf", "controller.surface": "integral",
+              "controller.lambda": 0.5}),
+])
+def test_the_paper_controllers_conform_with_their_extensions(kind, overrides):
+    # the extensions add controller states (filters, integrals, twisting states)
+    passed = check_controller(kind, overrides=overrides)
+    assert any("batch == simulate" in p for p in passed)
+
+
 @pytest.mark.parametrize("kind", stages.kinds("plant"))
 def test_every_registered_plant_conforms(kind):
     passed = check_plant(kind)

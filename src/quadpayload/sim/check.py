@@ -22,13 +22,15 @@ class ConformanceError(AssertionError):
     """A part breaks the stage contract (the message says which check and how)."""
 
 
-def _scenario(controller: str, plant: str, t_final: float = 0.2, actuators: str = "ideal"):
+def _scenario(controller: str, plant: str, t_final: float = 0.2, actuators: str = "ideal",
+              overrides: dict | None = None):
     from quadpayload.config.scenario import load_scenario
 
     return load_scenario("paper-smc-known", {"controller.kind": controller, "plant.model": plant,
                                              "actuators.model": actuators,
                                              "sim.t_final": t_final, "sim.log_interval": 0.01,
-                                             "initial.quad_positions": None})
+                                             "initial.quad_positions": None,
+                                             **(overrides or {})})
 
 
 def _sampled_states(a, rng, count: int) -> list[np.ndarray]:
@@ -129,9 +131,10 @@ def _check_rhs(a, rng, label: str, passed: list[str]) -> None:
 
 
 def check_controller(kind: str, *, plants: tuple[str, ...] | None = None,
-                     seed: int = 0) -> list[str]:
+                     seed: int = 0, overrides: dict | None = None) -> list[str]:
     """Check the registered controller ``kind`` on every registered plant it accepts (or on
-    ``plants``). Returns the checks passed; raises :class:`ConformanceError`."""
+    ``plants``), configured with the dotted-key ``overrides`` (its options). Returns the checks
+    passed; raises :class:`ConformanceError`."""
     part = stages.get("controller", kind)
     _require(isinstance(part.section, type) and issubclass(part.section, ControllerSection),
              f"controller {kind}", "its section must subclass config.ControllerSection")
@@ -146,7 +149,7 @@ def check_controller(kind: str, *, plants: tuple[str, ...] | None = None,
             continue
         tried += 1
         label = f"controller {kind} on plant {plant_kind}"
-        scenario = _scenario(kind, plant_kind)
+        scenario = _scenario(kind, plant_kind, overrides=overrides)
         a = _check_bundles(part, scenario, label, passed)
         _check_rhs(a, rng, label, passed)
         _check_run(scenario, passed, part.diagnostics, label)
