@@ -1,10 +1,11 @@
 """How a run is named and cited on its figures: one table of presentation data per controller
-kind (:data:`CONTROLLER_LOOKS`: colour, the paper's figure numbers, what the controller's model
-of the lumped dynamics is), the plant names, the one-line description of a run, and the
-paper's figure references that titles and panels carry.
+kind (:data:`CONTROLLER_LOOKS`: colour, the paper's figure numbers and reported values, what the
+controller's model of the lumped dynamics is), the plant names, the one-line description of a
+run, and the paper's figure references that titles and panels carry.
 
 The paper's figures per controller are those of its section 4; the attitude errors, the 3D
-trajectories and the network weights are shown there for the NSMC alone.
+trajectories and the network weights are shown there for the NSMC alone, so other
+controllers' titles cite none.
 """
 
 from __future__ import annotations
@@ -19,6 +20,28 @@ from quadpayload.config.schema import Scenario
 
 
 @dataclass(frozen=True)
+class PaperMark:
+    """A value the paper reports, drawn on the matching figure so a claim can be checked by
+    eye (the same numbers are the claims' ``paper_values``, study.claims).
+
+    figure, panel : the run figure (a key of ``run_figures.RUN_FIGURES``) and its row
+    low, high : a band; ``low == high`` is a line
+    label : the text beside it ("paper: ...")
+    phase : "peak" (drawn on the transient) or "steady" (on the whole run)
+    gains : the mark applies only to runs with these controller gains (the paper's peaks need
+        its gain magnitudes, R9); None: to every run of the controller
+    """
+
+    figure: str
+    panel: int
+    low: float
+    high: float
+    label: str
+    phase: str = "steady"
+    gains: str | None = None
+
+
+@dataclass(frozen=True)
 class ControllerLook:
     """Presentation data of one controller kind.
 
@@ -28,32 +51,48 @@ class ControllerLook:
         numbers, "7-9" for one figure per panel or "31" for one figure
     learns_weights : the controller adapts network weights, so the weight-norm figure applies
         (the other sliding-mode controllers log the same, all-zero, columns)
+    paper_marks : the values the paper reports for this controller (:class:`PaperMark`)
     """
 
     color: str | None
     model: str
     paper_figures: Mapping[str, str] = field(default_factory=dict)
     learns_weights: bool = False
+    paper_marks: tuple[PaperMark, ...] = ()
 
 
+# the paper's section-4 text: SMC known, x errors 0.84-1 m, y about 0.5 m for quads 2 and 3,
+# u1 about 250 N at the start and 16 N after, u4 about 55 N m; SMC unknown, u4 about 110 N m;
+# NSMC, u1 below 40 N. The peaks follow from the paper's gain magnitudes (R9).
+PAPER_GAINS = "paper-magnitudes"
 CONTROLLER_LOOKS: dict[str, ControllerLook] = {
     "smc_known": ControllerLook(
-        "#4c4c4c", "known model (the truth)",
-        {"position_error": "7-9", "inputs": "10-13"}),
+        "#444444", "known model (the truth)",
+        {"position_error": "7-9", "inputs": "10-13"},
+        paper_marks=(
+            PaperMark("position_error", 0, 0.84, 1.0, "paper: steady x error 0.84-1 m"),
+            PaperMark("position_error", 1, 0.5, 0.5, "paper: y ≈ 0.5 m (quads 2, 3)"),
+            PaperMark("inputs", 0, 250.0, 250.0, "paper: u1 ≈ 250 N at the start", "peak",
+                      PAPER_GAINS),
+            PaperMark("inputs", 0, 16.0, 16.0, "paper: u1 ≈ 16 N steady"),
+            PaperMark("inputs", 3, 55.0, 55.0, "paper: u4 ≈ 55 N·m at the start", "peak",
+                      PAPER_GAINS))),
     "smc_unknown": ControllerLook(
-        "#e08214", "nominal model",
-        {"position_error": "14-16", "inputs": "17-20"}),
+        "#E69F00", "nominal model",
+        {"position_error": "14-16", "inputs": "17-20"},
+        paper_marks=(
+            PaperMark("inputs", 3, 110.0, 110.0, "paper: u4 ≈ 110 N·m at the start", "peak",
+                      PAPER_GAINS),)),
     "nsmc": ControllerLook(
-        "#1b7bd1", "network estimate",
+        "#0072B2", "network estimate",
         {"position_error": "21-23", "inputs": "27-30", "attitude_error": "24-26",
          "trajectory": "31", "weights": "32"},
-        learns_weights=True),
+        learns_weights=True,
+        paper_marks=(PaperMark("inputs", 0, 40.0, 40.0, "paper: u1 < 40 N", "peak"),)),
     "none": ControllerLook("#999999", "controller's model"),
 }
 # a kind without an entry (a controller added by a plug-in)
 DEFAULT_LOOK = ControllerLook(None, "controller's model")
-# figures the paper shows for the NSMC alone: other controllers' runs cite the NSMC's
-NSMC_ONLY_FIGURES = ("attitude_error", "trajectory", "weights")
 
 PLANT_NAMES = {"paper": "P1 (paper's eq. 8)", "cable": "P2 (cable plant)"}
 
@@ -114,18 +153,28 @@ def describe(ds: xr.Dataset) -> str:
     return ", ".join(parts)
 
 
+def paper_marks(ds: xr.Dataset, figure: str) -> list[PaperMark]:
+    """The paper's values to draw on ``figure`` of this run: those of its controller, on the
+    paper's plant P1 (the paper simulates nothing else), with the gains they need."""
+    if ds.attrs.get("plant") != "paper":
+        return []
+    s = scenario_of(ds)
+    gains = getattr(s.controller, "gains", None) if s is not None else None
+    return [m for m in controller_look(ds.attrs.get("controller", "")).paper_marks
+            if m.figure == figure and (m.gains is None or m.gains == gains)]
+
+
 def _paper_figures(ds: xr.Dataset, figure: str) -> str | None:
     """The paper's figure numbers of ``figure`` for the run's own controller (None if none)."""
     return controller_look(ds.attrs.get("controller", "")).paper_figures.get(figure)
 
 
 def paper_ref(ds: xr.Dataset, figure: str) -> str:
-    """' (paper Figs. 21-23)' for the paper's own runs, ' (cf. paper Figs. ...)' otherwise."""
+    """' (paper Figs. 21-23)' for the paper's own runs, ' (cf. paper Figs. ...)' for other runs
+    of the same controller, '' where the paper shows the figure for another controller only."""
     nums = _paper_figures(ds, figure)
     if nums is None:
-        nums = CONTROLLER_LOOKS["nsmc"].paper_figures.get(figure) \
-            if figure in NSMC_ONLY_FIGURES else None
-        return f" (cf. paper Fig{'s' if '-' in nums else ''}. {nums}, NSMC)" if nums else ""
+        return ""
     s = scenario_of(ds)
     own = (ds.attrs.get("plant") == "paper" and s is not None and s.sim.control == "continuous"
            and s.controller.gains == "default")

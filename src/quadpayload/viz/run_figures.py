@@ -3,8 +3,10 @@
 3D trajectories, network weight norms; the paper's numbers per controller are in
 ``presentation.CONTROLLER_LOOKS``) and figures the paper lacks: the controller's model of the
 lumped dynamics against the truth (errata R12, identifiability: the network learns
-``a31 f4 + a33 f5``, not f4 alone), the sliding surfaces with the Lyapunov function of eq. 16,
-and the cable tensions (P2).
+``a31 f4 + a33 f5``, not f4 alone), the sliding surfaces with the Lyapunov function of eq. 16
+(:mod:`quadpayload.viz.model_figures`), and the formation's shape, the cables and the payload
+error (:mod:`quadpayload.viz.formation`). Time series are drawn in the columns of
+:mod:`quadpayload.viz.timeaxes` (transient beside the whole run).
 
 Every figure function takes the dataset and returns a :class:`matplotlib.figure.Figure`;
 :func:`write_run_figures` draws and saves them one at a time.
@@ -18,8 +20,9 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 from matplotlib.figure import Figure
-from matplotlib.lines import Line2D
 
+from quadpayload.viz.formation import cable_figure, formation_figure, payload_errors
+from quadpayload.viz.model_figures import lumped_dynamics, lyapunov, sliding_surfaces
 from quadpayload.viz.presentation import (
     controller_look,
     describe,
@@ -28,30 +31,31 @@ from quadpayload.viz.presentation import (
     paper_ref,
     quad_names,
     run_label,
-    scenario_of,
 )
 from quadpayload.viz.style import (
     ANGLE_LABELS,
     AXIS_LABELS,
     FORMATS,
     INPUT_LABELS,
-    LUMPED_LABELS,
-    MAX_POINTS,
     OUTPUT_COLORS,
-    QUAD_COLORS,
-    SURFACE_LABELS,
-    TIME_LABEL,
-    add_titles,
     decimate,
-    figure_legend,
     finish,
-    log_axis,
+    header,
     new_figure,
     panel_figure,
     panel_label,
+    quad_style,
     save_figure,
     stride,
     styled,
+)
+from quadpayload.viz.timeaxes import (
+    PAPER_HANDLE,
+    draw_paper_marks,
+    mark_end,
+    plot_columns,
+    window_figure,
+    zoom_columns,
 )
 
 
@@ -59,41 +63,25 @@ def _time(ds: xr.Dataset) -> np.ndarray:
     return ds["time"].values
 
 
-def _mark_divergence(ax, ds: xr.Dataset) -> None:
-    """A dashed red line at the time the run ended early."""
-    if diverged(ds):
-        t = float(ds.attrs.get("status_time_s", np.nan))
-        if np.isfinite(t):
-            ax.axvline(t, color="#b00000", lw=0.8, ls="--")
-
-
-def _plot_per_quad(ax, t, values, names, *, styles=None, max_points=MAX_POINTS):
-    """values (T, N): one line per quad, quad colours."""
-    tt, vv = decimate(t, values, max_points)
-    for i, name in enumerate(names):
-        ti = tt[:, i] if tt.ndim == 2 else tt
-        kw = dict(color=QUAD_COLORS[i % len(QUAD_COLORS)], label=name)
-        if styles:
-            kw.update(styles)
-        ax.plot(ti, vv[:, i], **kw)
-
-
 def _error_panels(ds: xr.Dataset, var: str, labels: Sequence[str], what: str) -> Figure:
-    """Three panels of a (time, quad, 3) error variable, one line per quad."""
-    fig, axes = panel_figure(3)
+    """Three rows of a (time, quad, 3) error variable, one line per quad, in the columns of
+    ``timeaxes.time_windows``; the paper's values where it reports them."""
+    fig, axes, windows = window_figure(ds, 3, row_height=1.75)
     t, names = _time(ds), quad_names(ds)
     err = ds[var].values
     refs = panel_refs(ds, var, 3)
     for k in range(3):
-        ax = axes[k, 0]
-        _plot_per_quad(ax, t, err[:, :, k], names)
-        panel_label(ax, refs[k])
-        ax.set_ylabel(labels[k])
-        ax.axhline(0.0, color="k", lw=0.5, alpha=0.5)
-        _mark_divergence(ax, ds)
-    add_titles(fig, f"{run_label(ds)}: {what}, desired - actual{paper_ref(ds, var)}",
-               describe(ds), diverged(ds))
-    return finish(fig, axes)
+        row = axes[k]
+        plot_columns(row, windows, t, err[:, :, k], names)
+        zoom_columns(row, windows, t, err[:, :, k])
+        panel_label(row[0], refs[k])
+        row[0].set_ylabel(labels[k])
+        for ax in row:
+            ax.axhline(0.0, color="k", lw=0.5, alpha=0.5)
+        mark_end(row, ds)
+    extra = [PAPER_HANDLE] if draw_paper_marks(ds, var, axes, windows) else []
+    return finish(fig, axes, f"{run_label(ds)}: {what}, desired - actual{paper_ref(ds, var)}",
+                  describe(ds), diverged=diverged(ds), extra=extra)
 
 
 @styled
@@ -104,20 +92,45 @@ def position_errors(ds: xr.Dataset) -> Figure:
 
 @styled
 def inputs(ds: xr.Dataset) -> Figure:
-    """Control inputs u1..u4 of every quad (paper Figs. 10-13, 17-20, 27-30)."""
-    fig, axes = panel_figure(4, row_height=1.7)
+    """Control inputs u1..u4 of every quad (paper Figs. 10-13, 17-20, 27-30), with a 0.2 s
+    window where the control is sampled; a note where the thrust goes negative."""
+    fig, axes, windows = window_figure(ds, 4, switching=True, row_height=1.6)
     t, names = _time(ds), quad_names(ds)
     u = ds["u"].values
     refs = panel_refs(ds, "inputs", 4)
     for k in range(4):
-        ax = axes[k, 0]
-        _plot_per_quad(ax, t, u[:, :, k], names)
-        panel_label(ax, refs[k])
-        ax.set_ylabel(INPUT_LABELS[k])
-        _mark_divergence(ax, ds)
-    add_titles(fig, f"{run_label(ds)}: control inputs{paper_ref(ds, 'inputs')}", describe(ds),
-               diverged(ds))
-    return finish(fig, axes)
+        row = axes[k]
+        plot_columns(row, windows, t, u[:, :, k], names)
+        zoom_columns(row, windows, t, u[:, :, k])
+        panel_label(row[0], refs[k])
+        row[0].set_ylabel(INPUT_LABELS[k])
+        _mark_peak(row[0], t, u[:, :, k], INPUT_UNITS[k])
+        mark_end(row, ds)
+    sub = describe(ds)
+    if u.size and np.nanmin(u[:, :, 0]) < 0.0:
+        for ax in axes[0]:
+            ax.axhline(0.0, color="k", lw=0.5, alpha=0.5)
+        share = float((u[:, :, 0] < 0.0).any(axis=1).mean())
+        sub += (f"; u1 < 0 in {100 * share:.0f} % of samples: the model takes a signed "
+                "thrust, real rotors cannot pull")
+    extra = [PAPER_HANDLE] if draw_paper_marks(ds, "inputs", axes, windows) else []
+    return finish(fig, axes, f"{run_label(ds)}: control inputs{paper_ref(ds, 'inputs')}",
+                  sub, diverged=diverged(ds), extra=extra)
+
+
+INPUT_UNITS = ("N", "N", "N", "N·m")
+
+
+def _mark_peak(ax, t: np.ndarray, values: np.ndarray, unit: str) -> None:
+    """The largest |value| of any quad, marked and labelled on the transient panel (the
+    paper's claims are about peaks)."""
+    if values.size == 0 or not np.isfinite(values).any():
+        return
+    j, i = np.unravel_index(np.nanargmax(np.abs(values)), values.shape)
+    ax.plot(t[j], values[j, i], "o", ms=3.5, mfc="none", color="k")
+    ax.annotate(f"peak {abs(values[j, i]):.3g} {unit} at {t[j]:.2f} s", (t[j], values[j, i]),
+                xytext=(8, -4 if values[j, i] > 0 else 4), textcoords="offset points",
+                fontsize=7, color="#222222", va="top" if values[j, i] > 0 else "bottom")
 
 
 @styled
@@ -130,17 +143,17 @@ def attitude_errors(ds: xr.Dataset) -> Figure:
 def trajectories_3d(ds: xr.Dataset, *, n_cables: int = 7) -> Figure:
     """3D paths of the quads (solid) and their references (dotted); on the cable plant the
     payload and the cables at a few instants (paper Fig. 31)."""
-    fig = new_figure((7.0, 6.0))
+    fig = new_figure((7.2, 6.4))
     ax = fig.add_subplot(projection="3d")
-    fig.subplots_adjust(left=0.0, right=0.97, top=0.9, bottom=0.02)
+    fig.subplots_adjust(left=0.02, right=0.95, bottom=0.03)
     t = _time(ds)
     idx = stride(t)
     pos = ds["position"].values[idx]
     pos_d = ds["position_d"].values[idx]
     names = quad_names(ds)
     for i, name in enumerate(names):
-        c = QUAD_COLORS[i % len(QUAD_COLORS)]
-        ax.plot(pos[:, i, 0], pos[:, i, 1], pos[:, i, 2], color=c, lw=1.1, label=name)
+        c = quad_style(i)["color"]
+        ax.plot(pos[:, i, 0], pos[:, i, 1], pos[:, i, 2], lw=1.1, label=name, **quad_style(i))
         ax.plot(pos_d[:, i, 0], pos_d[:, i, 1], pos_d[:, i, 2], color=c, lw=0.7, ls=":")
         ax.scatter(*pos[0, i], color=c, marker="o", s=14)
         ax.scatter(*pos[-1, i], color=c, marker="^", s=18)
@@ -170,12 +183,11 @@ def trajectories_3d(ds: xr.Dataset, *, n_cables: int = 7) -> Figure:
     if pts.size:
         span = np.maximum(pts.max(0) - pts.min(0), 1.0)
         ax.set_box_aspect((span[0], span[1], max(span[2], 0.4 * max(span[0], span[1]))))
-    ax.legend(loc="upper left", fontsize=7)
     note = "" if has_payload else " (P1 has no payload state: the desired payload is shown)"
-    fig.text(0.5, 0.975, f"{run_label(ds)}: 3D trajectories{paper_ref(ds, 'trajectory')}",
-             ha="center", va="top", fontsize=10.5, fontweight="bold")
-    fig.text(0.5, 0.945, describe(ds) + note, ha="center", va="top", fontsize=7.8,
-             color="#b00000" if diverged(ds) else "#444444")
+    header(fig, f"{run_label(ds)}: 3D trajectories{paper_ref(ds, 'trajectory')}",
+           describe(ds) + note + "; o start, ^ end; the formation view shows its shape",
+           diverged=diverged(ds), handles=ax.get_legend_handles_labels()[0],
+           labels=ax.get_legend_handles_labels()[1], panel_titles=False)
     return fig
 
 
@@ -185,6 +197,7 @@ def weight_norms(ds: xr.Dataset) -> Figure:
     names = quad_names(ds)
     n = len(names)
     fig, axes = panel_figure(n, row_height=1.6)
+    fig.subplots_adjust(left=0.95 / fig.get_figwidth())
     t = _time(ds)
     th = ds["theta_hat_norm"].values
     for i in range(n):
@@ -194,110 +207,9 @@ def weight_norms(ds: xr.Dataset) -> Figure:
             ax.plot(tt[:, k], vv[:, k], color=OUTPUT_COLORS[k % 6],
                     label=f"‖Θ{k + 1}‖ (f{k + 1} estimate)")
         ax.set_ylabel(f"{names[i]}\n‖Θk‖ [units of fk]")
-        _mark_divergence(ax, ds)
-    add_titles(fig, f"{run_label(ds)}: network weight norms{paper_ref(ds, 'weights')}",
-               describe(ds) + "; Θ(0) = 0", diverged(ds))
-    return finish(fig, axes, ncol=6)
-
-
-@styled
-def lumped_dynamics(ds: xr.Dataset) -> Figure:
-    """The controller's model of the lumped dynamics per surface against the truth.
-
-    For the NSMC the model is the network estimate. errata R12, identifiability: outputs that
-    share a surface share the regressor, so only the lumped term per surface can be learned
-    (e.g. ``a31 f4 + a33 f5``), and that is what is compared here.
-    """
-    fig, axes = panel_figure(4, row_height=1.7)
-    t, names = _time(ds), quad_names(ds)
-    true = ds["lumped_true"].values
-    model = ds["lumped_model"].values
-    what = controller_look(ds.attrs.get("controller", "")).model
-    after = t >= min(20.0, 0.5 * t[-1]) if t.size else t
-    for k in range(4):
-        ax = axes[k, 0]
-        _plot_per_quad(ax, t, true[:, :, k], names)
-        _plot_per_quad(ax, t, model[:, :, k], [None] * len(names),
-                       styles=dict(ls="--", lw=1.0, alpha=0.9))
-        if t.size > 2 and after.sum() > 1:
-            rms = float(np.sqrt(np.mean((model[after, :, k] - true[after, :, k]) ** 2)))
-            ax.text(0.995, 0.96, f"RMS(model - true) after {t[after][0]:.0f} s: {rms:.3g}",
-                    transform=ax.transAxes, ha="right", va="top", fontsize=7,
-                    color="#333333")
-        ax.set_ylabel(LUMPED_LABELS[k])
-        _mark_divergence(ax, ds)
-    h, lab = axes[0, 0].get_legend_handles_labels()
-    keep = [(a, b) for a, b in zip(h, lab, strict=True) if b and not b.startswith("_")]
-    handles = [a for a, _ in keep] + [Line2D([], [], color="k", lw=1.0),
-                                      Line2D([], [], color="k", lw=1.0, ls="--")]
-    labels = [b for _, b in keep] + ["true", what]
-    figure_legend(fig, handles, labels)
-    for ax in axes[-1]:
-        ax.set_xlabel(TIME_LABEL)
-    add_titles(fig, f"{run_label(ds)}: lumped dynamics per surface, {what} vs true (R12)",
-               describe(ds), diverged(ds))
-    return fig
-
-
-@styled
-def sliding_surfaces(ds: xr.Dataset) -> Figure:
-    """Sliding surfaces s1..s4 of every quad (eq. 13) and, below, the Lyapunov function
-    V = sum_k s_k^2 / 2 of eq. 16 on a log scale."""
-    fig, axes = panel_figure(5, row_height=1.45)
-    t, names = _time(ds), quad_names(ds)
-    s = ds["s"].values
-    for k in range(4):
-        ax = axes[k, 0]
-        _plot_per_quad(ax, t, s[:, :, k], names)
-        ax.set_ylabel(SURFACE_LABELS[k])
-        ax.axhline(0.0, color="k", lw=0.5, alpha=0.5)
-        _mark_divergence(ax, ds)
-    ax = axes[4, 0]
-    _plot_per_quad(ax, t, np.maximum(ds["lyapunov"].values, 1e-12), names)
-    log_axis(ax)
-    ax.set_ylabel("V, eq. 16 [mixed]")
-    ax.set_title("V = Σ s_k² / 2", loc="right", fontsize=7, color="#666666", pad=2)
-    _mark_divergence(ax, ds)
-    add_titles(fig, f"{run_label(ds)}: sliding surfaces (eq. 13) and Lyapunov function (eq. 16)",
-               describe(ds), diverged(ds))
-    return finish(fig, axes)
-
-
-@styled
-def lyapunov(ds: xr.Dataset) -> Figure:
-    """The Lyapunov function V = sum_k s_k^2 / 2 of eq. 16 per quad, log scale."""
-    fig, axes = panel_figure(1, row_height=2.6)
-    t, names = _time(ds), quad_names(ds)
-    v = np.maximum(ds["lyapunov"].values, 1e-12)
-    ax = axes[0, 0]
-    _plot_per_quad(ax, t, v, names)
-    log_axis(ax)
-    ax.set_ylabel("V = Σ s_k² / 2 [mixed units]")
-    _mark_divergence(ax, ds)
-    add_titles(fig, f"{run_label(ds)}: Lyapunov function of eq. 16", describe(ds), diverged(ds))
-    return finish(fig, axes)
-
-
-@styled
-def cable_tensions(ds: xr.Dataset) -> Figure:
-    """Cable tensions per quad (P2) with the design value m_L g / (N cos alpha^d)."""
-    fig, axes = panel_figure(1, row_height=2.6)
-    t, names = _time(ds), quad_names(ds)
-    ax = axes[0, 0]
-    _plot_per_quad(ax, t, ds["tension"].values, names)
-    s = scenario_of(ds)
-    if s is not None:
-        design = s.payload.mass * s.quadrotor.gravity / (s.formation.n * np.cos(s.formation.alpha))
-        ax.axhline(design, color="k", lw=0.8, ls="--",
-                   label=f"design m_L g / (N cos α) = {design:.2f} N")
-    ax.set_ylabel("cable tension T [N]")
-    _mark_divergence(ax, ds)
-    slack = ds["slack"].values if "slack" in ds else None
-    sub = describe(ds)
-    if slack is not None and t.size:
-        sub += f"; slack {100.0 * slack.mean():.0f} % of samples"
-    add_titles(fig, f"{run_label(ds)}: cable tensions", sub, diverged(ds))
-    return finish(fig, axes)
+        mark_end(axes[i], ds)
+    return finish(fig, axes, f"{run_label(ds)}: network weight norms{paper_ref(ds, 'weights')}",
+                  describe(ds) + "; Θ(0) = 0", diverged=diverged(ds), ncol=3)
 
 
 RUN_FIGURES = {
@@ -308,21 +220,27 @@ RUN_FIGURES = {
     "weights": weight_norms,
     "lumped": lumped_dynamics,
     "surfaces": sliding_surfaces,
-    "tension": cable_tensions,
+    "lyapunov": lyapunov,
+    "formation": formation_figure,
+    "tension": cable_figure,
+    "payload_error": payload_errors,
 }
 
 
 # the logged variable a figure needs, where the run's parts may not log it
 FIGURE_NEEDS = {"weights": "theta_hat_norm", "lumped": "lumped_true", "surfaces": "s",
-                "tension": "tension"}
+                "lyapunov": "lyapunov", "tension": "tension",
+                "payload_error": "payload_position"}
 
 
 def run_figure_names(ds: xr.Dataset) -> list[str]:
     """The figures that apply to this run: weights only for a controller that learns them (the
-    NSMC), tensions only on P2, and surfaces and lumped terms only for a controller that logs
-    them."""
+    NSMC), tensions and the payload error only on P2, surfaces, the Lyapunov function and
+    lumped terms only for a controller that logs them, the formation view for N >= 2."""
     names = []
     for name in RUN_FIGURES:
+        if name == "formation" and ds.sizes.get("quad", 0) < 2:
+            continue
         if name == "weights" and not controller_look(ds.attrs.get("controller", "")).learns_weights:
             continue
         if name in FIGURE_NEEDS and FIGURE_NEEDS[name] not in ds:

@@ -1,7 +1,11 @@
 """What every figure of a run or a comparison shares: the rc style, the palettes, the axis
-labels, the figure factory and layout helpers, the reduction of long series for drawing, and
-:func:`save_figure`, which writes a figure atomically as PNG (for the report) and PDF (for
-papers).
+labels, the figure factory and layout helpers (:func:`header` places the wrapped title, the
+subtitle and the legend rows above the panels and moves the panels under them), the reduction of
+long series for drawing, and :func:`save_figure`, which writes a figure atomically as a 200 dpi
+PNG (for the report) and as vector PDF and SVG (for papers).
+
+The palettes are colour-blind safe (Okabe and Ito's eight colours); where colour stands for a
+quad, the quad also has its own line style, so a print in grey still tells the quads apart.
 
 Matplotlib without pyplot: a figure lives on its own Agg canvas (no window, no global figure
 registry), so nothing has to be closed and worker processes can draw in parallel.
@@ -13,6 +17,8 @@ envelope per bucket, which keeps chattering visible as a band instead of aliasin
 from __future__ import annotations
 
 import functools
+import math
+import textwrap
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -24,19 +30,19 @@ from matplotlib.ticker import FuncFormatter, NullFormatter
 
 from quadpayload.sim.store import atomic_write
 
-FORMATS = ("png", "pdf")
+FORMATS = ("png", "pdf", "svg")
 MAX_POINTS = 1400          # per drawn line: a min/max pair per pixel column of a panel
-PNG_DPI = 90
+PNG_DPI = 200
 
 # one style for every figure (applied while a figure is built and saved)
 STYLE = {
-    "font.size": 8.5,
+    "font.size": 9,
     "axes.titlesize": 9,
-    "axes.labelsize": 8.5,
-    "legend.fontsize": 7.5,
+    "axes.labelsize": 9,
+    "legend.fontsize": 8,
     "legend.framealpha": 0.85,
-    "xtick.labelsize": 7.5,
-    "ytick.labelsize": 7.5,
+    "xtick.labelsize": 8,
+    "ytick.labelsize": 8,
     "axes.grid": True,
     "grid.alpha": 0.3,
     "grid.linewidth": 0.5,
@@ -49,15 +55,26 @@ STYLE = {
     "path.simplify_threshold": 0.5,
     "agg.path.chunksize": 20000,
     "pdf.compression": 1,   # zlib level 1: the fastest writes, for slightly larger files
+    "svg.fonttype": "none",  # text stays text in the SVG (searchable, small)
 }
 
-# palettes: one colour per quad, per network output, and for runs whose controller has none
-QUAD_COLORS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2",
-               "#7f7f7f", "#bcbd22", "#17becf")
-OUTPUT_COLORS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b")
-EXTRA_COLORS = ("#8e44ad", "#16a085", "#c0392b", "#2c3e50")
-# line style per quad where colour already stands for the run (comparisons)
+# palettes (Okabe & Ito, "Color universal design", 2008): one colour per quad and per network
+# output, spare colours for runs whose controller has none
+OKABE_ITO = ("#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9", "#000000",
+             "#F0E442")
+QUAD_COLORS = OKABE_ITO
+OUTPUT_COLORS = OKABE_ITO[:6]
+EXTRA_COLORS = ("#CC79A7", "#009E73", "#56B4E9", "#000000")
+# one line style per quad (with its colour in a run's figures, alone in comparisons)
 QUAD_STYLES = ("-", "--", ":", "-.", (0, (5, 1, 1, 1)), (0, (1, 2)))
+SAFETY_COLOR = "#b00000"
+PAPER_COLOR = "#7a5c00"     # the paper's reported values (bands and lines)
+
+
+def quad_style(i: int) -> dict:
+    """Colour and line style of quad ``i`` (0-based)."""
+    return {"color": QUAD_COLORS[i % len(QUAD_COLORS)], "ls": QUAD_STYLES[i % len(QUAD_STYLES)]}
+
 
 # plain Unicode labels: mathtext would be parsed again on every save of every figure
 INPUT_LABELS = ("u1 thrust [N]", "u2 = F4 − F2 [N]", "u3 = F3 − F1 [N]", "u4 yaw torque [N·m]")
@@ -131,32 +148,71 @@ def new_figure(figsize: tuple[float, float]) -> Figure:
     return fig
 
 
-def panel_figure(rows: int, cols: int = 1, *, width: float = 7.0, row_height: float = 1.9,
-                 sharex: bool = True) -> tuple[Figure, np.ndarray]:
-    """A grid of panels (``axes`` is (rows, cols)) with room above for title, subtitle and the
-    legend row."""
-    fig = new_figure((width, 0.9 + row_height * rows))
-    axes = fig.subplots(rows, cols, sharex=sharex, squeeze=False)
-    top = 1.0 - 0.86 / fig.get_figheight()      # title, subtitle, legend row
-    bottom = 0.48 / fig.get_figheight()
-    fig.subplots_adjust(left=0.1 if cols == 1 else 0.08, right=0.98, top=top, bottom=bottom,
-                        hspace=0.28, wspace=0.28)
+def panel_figure(rows: int, cols: int = 1, *, width: float = 7.2, row_height: float = 1.9,
+                 sharex: bool | str = True, width_ratios=None) -> tuple[Figure, np.ndarray]:
+    """A grid of panels (``axes`` is (rows, cols)); :func:`header` later makes room above it
+    for the title, subtitle and legend rows."""
+    fig = new_figure((width, 1.0 + row_height * rows))
+    axes = fig.subplots(rows, cols, sharex=sharex, squeeze=False,
+                        gridspec_kw={"width_ratios": width_ratios} if width_ratios else None)
+    h = fig.get_figheight()
+    fig.subplots_adjust(left=0.72 / width, right=1.0 - 0.25 / width, top=1.0 - 0.9 / h,
+                        bottom=0.5 / h, hspace=0.32, wspace=0.22 if cols > 1 else 0.2)
     return fig, axes
 
 
+TITLE_PT, SUBTITLE_PT, LEGEND_PT = 11.0, 8.5, 8.0
+
+
+def _wrap(text: str, width_in: float, points: float, bold: bool = False) -> list[str]:
+    """``text`` wrapped to lines that fit ``width_in`` inches at ``points`` (a DejaVu Sans
+    character is about 0.6 of the font size wide, bold a little more)."""
+    chars = max(20, int(width_in * 72.0 / (points * (0.64 if bold else 0.58))))
+    return textwrap.wrap(text, chars) or [""]
+
+
+def header(fig: Figure, title: str, subtitle: str = "", *, diverged: bool = False,
+           handles=(), labels=(), ncol: int | None = None, panel_titles: bool = True) -> None:
+    """The wrapped bold title, the subtitle (red when the run diverged) and the legend rows,
+    top down, and the panels moved under them (legends outside the data never hide it).
+
+    ``panel_titles``: leave room for the small titles on top of the first row of panels.
+    """
+    w, h = fig.get_size_inches()
+    y = 0.1                                   # inches from the top edge
+    lines = _wrap(title, w - 0.3, TITLE_PT, bold=True)
+    fig.text(0.5, 1.0 - y / h, "\n".join(lines), ha="center", va="top", fontsize=TITLE_PT,
+             fontweight="bold", linespacing=1.15)
+    y += len(lines) * TITLE_PT * 1.2 / 72.0 + 0.04
+    if subtitle:
+        lines = _wrap(subtitle, w - 0.3, SUBTITLE_PT)
+        fig.text(0.5, 1.0 - y / h, "\n".join(lines), ha="center", va="top",
+                 fontsize=SUBTITLE_PT, color="#b00000" if diverged else "#444444",
+                 linespacing=1.15)
+        y += len(lines) * SUBTITLE_PT * 1.2 / 72.0 + 0.04
+    if handles:
+        longest = max(len(str(lab)) for lab in labels)
+        entry = (longest * LEGEND_PT * 0.58 + 2.2 * LEGEND_PT + 1.4 * LEGEND_PT) / 72.0
+        fits = max(1, int((w - 0.3) / entry))
+        ncol = min(ncol or len(handles), fits, len(handles))
+        rows = math.ceil(len(handles) / ncol)
+        fig.legend(handles, labels, loc="upper center", bbox_to_anchor=(0.5, 1.0 - y / h),
+                   ncol=ncol, fontsize=LEGEND_PT, frameon=False, handlelength=2.2,
+                   columnspacing=1.4, borderaxespad=0.0, borderpad=0.1)
+        y += rows * LEGEND_PT * 1.45 / 72.0 + 0.06
+    y += 0.22 if panel_titles else 0.06
+    fig.subplots_adjust(top=1.0 - y / h)
+
+
 def add_titles(fig: Figure, title: str, subtitle: str, diverged: bool = False) -> None:
-    """Bold title and, under it, a subtitle (red when the run diverged)."""
-    h = fig.get_figheight()
-    fig.text(0.5, 1.0 - 0.16 / h, title, ha="center", va="top", fontsize=10.5,
-             fontweight="bold")
-    fig.text(0.5, 1.0 - 0.36 / h, subtitle, ha="center", va="top", fontsize=7.8,
-             color="#b00000" if diverged else "#444444")
+    """Title and subtitle alone (a figure whose legend sits elsewhere): :func:`header`."""
+    header(fig, title, subtitle, diverged=diverged)
 
 
 def panel_label(ax, text: str) -> None:
     """A small grey note at the right of a panel's top edge (the paper's figure number)."""
     if text:
-        ax.set_title(text, loc="right", fontsize=7, color="#666666", pad=2)
+        ax.set_title(text, loc="right", fontsize=7.5, color="#666666", pad=2)
 
 
 def log_axis(ax) -> None:
@@ -166,22 +222,39 @@ def log_axis(ax) -> None:
     ax.yaxis.set_minor_formatter(NullFormatter())
 
 
-def figure_legend(fig: Figure, handles, labels, ncol: int | None = None) -> None:
-    """One legend row under the subtitle, outside the axes (it never hides data)."""
-    if handles:
-        h = fig.get_figheight()
-        fig.legend(handles, labels, loc="upper center", bbox_to_anchor=(0.5, 1.0 - 0.5 / h),
-                   ncol=ncol or min(len(handles), 6), fontsize=7.5, frameon=False,
-                   handlelength=2.2, columnspacing=1.4)
+def legend_entries(axes) -> tuple[list, list[str]]:
+    """The labelled artists of every panel, each label once, in the order first drawn."""
+    handles, labels = [], []
+    for ax in np.ravel(axes):
+        for hnd, lab in zip(*ax.get_legend_handles_labels(), strict=True):
+            if lab and not lab.startswith("_") and lab not in labels:
+                handles.append(hnd)
+                labels.append(lab)
+    return handles, labels
 
 
-def finish(fig: Figure, axes: np.ndarray, *, legend_ax=None, ncol: int | None = None) -> Figure:
-    """Time labels on the bottom row and the legend row from ``legend_ax`` (the first panel)."""
+def finish(fig: Figure, axes: np.ndarray, title: str, subtitle: str = "", *,
+           diverged: bool = False, ncol: int | None = None, extra=()) -> Figure:
+    """Time labels on the bottom row, and the header with one legend of every panel's
+    labelled lines (``extra``: more (handle, label) pairs after them)."""
     for ax in axes[-1]:
         ax.set_xlabel(TIME_LABEL)
-    ax = legend_ax if legend_ax is not None else axes[0, 0]
-    figure_legend(fig, *ax.get_legend_handles_labels(), ncol=ncol)
+    handles, labels = legend_entries(axes)
+    for hnd, lab in extra:
+        handles.append(hnd)
+        labels.append(lab)
+    header(fig, title, subtitle, diverged=diverged, handles=handles, labels=labels, ncol=ncol)
     return fig
+
+
+def inside_canvas(fig: Figure, tolerance_px: float = 1.0) -> bool:
+    """True when every artist of ``fig`` (text included) lies on its canvas."""
+    renderer = fig.canvas.get_renderer()
+    tight = fig.get_tightbbox(renderer)
+    box = fig.bbox_inches
+    return (tight.x0 >= box.x0 - tolerance_px / fig.dpi and tight.y0 >= box.y0 - tolerance_px
+            / fig.dpi and tight.x1 <= box.x1 + tolerance_px / fig.dpi
+            and tight.y1 <= box.y1 + tolerance_px / fig.dpi)
 
 
 # --- saving ------------------------------------------------------------------------------------
