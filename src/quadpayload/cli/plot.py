@@ -7,7 +7,7 @@ import argparse
 from pathlib import Path
 
 from quadpayload.cli.app import EXIT_OK, CliError
-from quadpayload.cli.arguments import figure_formats, open_result, out_path
+from quadpayload.cli.arguments import FIGURE_FORMATS, figure_formats, open_result, out_path
 
 
 def add_plot(commands) -> None:
@@ -15,12 +15,12 @@ def add_plot(commands) -> None:
                             description="Draw every figure that applies to one run (position, "
                                         "attitude errors, inputs, 3D trajectories, surfaces and "
                                         "Lyapunov function, lumped dynamics, network weights, "
-                                        "cable tensions) as PNG and PDF into --out.")
+                                        "cable tensions) as PNG, PDF and SVG into --out.")
     p.add_argument("result", metavar="RESULT.nc", type=Path, help="a result.nc of 'run' or "
                                                                   "'reproduce'")
     p.add_argument("--out", required=True, metavar="DIR", type=out_path, help="output folder")
-    p.add_argument("--formats", type=figure_formats, default=("png", "pdf"), metavar="LIST",
-                   help="comma-separated subset of png, pdf, svg (default: png,pdf)")
+    p.add_argument("--formats", type=figure_formats, default=FIGURE_FORMATS, metavar="LIST",
+                   help="comma-separated subset of png, pdf, svg (default: all three)")
     p.add_argument("--prefix", default=None, help="file name prefix (default: the run's name)")
     p.set_defaults(func=cmd_plot)
 

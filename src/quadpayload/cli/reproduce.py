@@ -9,6 +9,7 @@ import sys
 
 from quadpayload.cli.app import EXIT_OK, CliError
 from quadpayload.cli.arguments import (
+    FIGURE_FORMATS,
     figure_formats,
     make_out_folder,
     out_path,
@@ -42,9 +43,9 @@ def add_reproduce(commands) -> None:
                    help="only these run ids (may repeat), e.g. --only paper-nsmc")
     p.add_argument("--all-figures", action="store_true",
                    help="draw every figure of every run (default: the lean set of the report)")
-    p.add_argument("--formats", type=figure_formats, default=("png", "pdf"), metavar="LIST",
-                   help="figure formats, comma-separated (default: png,pdf; the report needs "
-                        "png)")
+    p.add_argument("--formats", type=figure_formats, default=FIGURE_FORMATS, metavar="LIST",
+                   help="figure formats, comma-separated (default: png,pdf,svg; the report "
+                        "needs png)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_reproduce)
 

@@ -283,29 +283,37 @@ def _field(records: list[RunRecord]) -> list[Section]:
         Table(header, rows)])]
 
 
-FIGURE_CAPTIONS = {
-    "position_error": "position errors", "inputs": "control inputs u1..u4",
-    "attitude_error": "roll, pitch, yaw errors", "trajectory": "3D trajectories",
-    "weights": "network weight norms", "lumped": "lumped dynamics, model vs true",
-    "surfaces": "sliding surfaces and Lyapunov function", "lyapunov": "Lyapunov function",
-    "tension": "cable tensions",
-}
+def _caption(r: RunRecord | None, name: str, comparison: bool = False,
+             group_sampled: bool = False) -> str:
+    """The figure's sentence (viz.captions) for the run ``r`` (None: a group's overlay,
+    ``group_sampled`` when the group's runs have sampled control)."""
+    from quadpayload.viz.captions import figure_caption
+    from quadpayload.viz.presentation import paper_marks_for
+
+    s = r.scenario if r is not None else None
+    sampled = s is not None and s.sim.control == "sampled"
+    marks = s is not None and bool(paper_marks_for(s.controller.kind, s.plant.model,
+                                                   getattr(s.controller, "gains", None), name))
+    return figure_caption(name, sampled=sampled or group_sampled, paper_values=marks,
+                          comparison=comparison)
 
 
 def _figures(records: list[RunRecord], meta: dict[str, Any]) -> Section:
     section = Section("Figures")
     for group, paths in meta.get("comparison_figures", {}).items():
         pngs = [p for p in paths if p.endswith(".png")]
+        sampled = any(r.group == group and r.scenario is not None
+                      and r.scenario.sim.control == "sampled" for r in records)
         if pngs:
             section.sections.append(Section(f"{group}: the controllers overlaid", [
-                Figure(p, f"{group}: {FIGURE_CAPTIONS.get(_stem(p), _stem(p))} "
-                          f"({Path(p).name})") for p in pngs]))
+                Figure(p, f"{group}: {_caption(None, _stem(p), True, sampled)}")
+                for p in pngs]))
     for r in records:
         pngs = [p for p in r.figures if p.endswith(".png")]
         if pngs:
             names = [Path(p).stem[len(r.run_id) + 1:] for p in pngs]
             section.sections.append(Section(r.run_id, [
-                Figure(p, f"{r.run_id}: {FIGURE_CAPTIONS.get(n, n)}")
+                Figure(p, f"{r.run_id}: {_caption(r, n)}")
                 for p, n in zip(pngs, names, strict=True)]))
     if not section.sections:
         section.blocks.append(Paragraph("No figures were drawn."))

@@ -21,8 +21,8 @@ in :mod:`quadpayload.study.report`.
 Output folder::
 
     DIR/<run>/result.nc, metrics.json     every run (Result.save; atomic)
-    DIR/figures/<run>_<figure>.png|.pdf   per-run figures (viz.run_figures.RUN_FIGURES)
-    DIR/figures/compare-<group>_<q>.png|.pdf  the group's runs overlaid per quantity
+    DIR/figures/<run>_<figure>.png|.pdf|.svg   per-run figures (viz.run_figures.RUN_FIGURES)
+    DIR/figures/compare-<group>_<q>.png|.pdf|.svg  the group's runs overlaid per quantity
     DIR/summary.csv                       one row per run (summary.SUMMARY_COLUMNS)
     DIR/claims.json                       the claims table with what each claim read
     DIR/report.md, DIR/report.html        the report (HTML self-contained)
@@ -73,14 +73,15 @@ GROUP_TITLES = {"paper": "paper (P1)", "cable": "cable plant (P2)",
 
 # per-run figures of the default study (a lean set; all_figures=True draws all of them).
 # The paper's own runs get the paper's figure set; the other groups are compared in overlays.
+CABLE_FIGURES = ("formation", "tension", "payload_error")
 DEFAULT_FIGURES: dict[str, tuple[str, ...]] = {
-    "paper-smc-known": ("position_error", "inputs", "surfaces"),
-    "paper-smc-unknown": ("position_error", "inputs", "lumped", "surfaces"),
+    "paper-smc-known": ("position_error", "inputs", "surfaces", "formation"),
+    "paper-smc-unknown": ("position_error", "inputs", "lumped", "surfaces", "formation"),
     "paper-nsmc": ("position_error", "inputs", "attitude_error", "trajectory", "weights",
-                   "lumped", "surfaces"),
-    "cable-smc-known": ("trajectory",),
-    "cable-smc-unknown": ("trajectory",),
-    "cable-nsmc": ("trajectory", "lumped"),
+                   "lumped", "surfaces", "formation"),
+    "cable-smc-known": ("trajectory", *CABLE_FIGURES),
+    "cable-smc-unknown": ("trajectory", *CABLE_FIGURES),
+    "cable-nsmc": ("trajectory", "lumped", *CABLE_FIGURES),
     "chatter-smc-known": ("inputs",),
     "chatter-smc-unknown": ("inputs",),
     "chatter-nsmc": ("inputs",),
@@ -192,8 +193,8 @@ class _Progress:
 
 def reproduce(out: str | Path, *, cable: bool = True, literal: bool = False,
               field_runs: bool = False, t_final: float | None = None, jobs: int = 2,
-              only: Sequence[str] | None = None,
-              runs: Sequence[RunSpec] | None = None, formats: Sequence[str] = ("png", "pdf"),
+              only: Sequence[str] | None = None, runs: Sequence[RunSpec] | None = None,
+              formats: Sequence[str] = ("png", "pdf", "svg"),
               all_figures: bool = False, progress: bool = False, command: str = "",
               echo: Callable[[str], None] | None = None) -> Study:
     """Run the study into ``out`` (see the module docstring) and return what it did.

@@ -154,13 +154,20 @@ def describe(ds: xr.Dataset) -> str:
 
 
 def paper_marks(ds: xr.Dataset, figure: str) -> list[PaperMark]:
-    """The paper's values to draw on ``figure`` of this run: those of its controller, on the
-    paper's plant P1 (the paper simulates nothing else), with the gains they need."""
-    if ds.attrs.get("plant") != "paper":
-        return []
+    """The paper's values to draw on ``figure`` of this run (:func:`paper_marks_for`)."""
     s = scenario_of(ds)
-    gains = getattr(s.controller, "gains", None) if s is not None else None
-    return [m for m in controller_look(ds.attrs.get("controller", "")).paper_marks
+    return paper_marks_for(ds.attrs.get("controller", ""), ds.attrs.get("plant", ""),
+                           getattr(s.controller, "gains", None) if s is not None else None,
+                           figure)
+
+
+def paper_marks_for(controller: str, plant: str, gains: str | None,
+                    figure: str) -> list[PaperMark]:
+    """The paper's values on ``figure`` of a run of ``controller``: on the paper's plant P1
+    alone (the paper simulates nothing else), those whose gains the run has."""
+    if plant != "paper":
+        return []
+    return [m for m in controller_look(controller).paper_marks
             if m.figure == figure and (m.gains is None or m.gains == gains)]
 
 
