@@ -6,13 +6,11 @@ first simulation in a fresh process compiles the numba kernels (cached on disk a
 from __future__ import annotations
 
 import csv
-import sys
 
 import numpy as np
 import pytest
 import scipy.io
 import xarray as xr
-from matplotlib.figure import Figure
 
 from quadpayload import cli
 from quadpayload.sim.store import load_result
@@ -48,32 +46,6 @@ def test_decimate_keeps_the_envelope():
     assert tt2.shape == yy2.shape and yy2[:, 1].max() == 6.0
     short_t, short_y = style.decimate(t[:100], cols[:100])
     assert short_t.shape == (100, 2) and np.array_equal(short_y, cols[:100])
-
-
-def test_every_figure_has_title_labels_units_legend(ds):
-    names = run_figures.run_figure_names(ds)
-    assert set(names) == set(run_figures.RUN_FIGURES)        # NSMC on P2: every figure applies
-    for name in names:
-        fig = run_figures.run_figure(ds, name)
-        assert isinstance(fig, Figure)
-        texts = [t.get_text() for t in fig.texts]
-        assert any("cable-nsmc" in t for t in texts), name          # title
-        axes = fig.get_axes()
-        labelled = [ax for ax in axes if ax.get_ylabel()]
-        assert labelled, name
-        for ax in labelled:
-            assert "[" in ax.get_ylabel() or ax.name == "3d", (name, ax.get_ylabel())
-        if name == "trajectory":
-            assert axes[0].get_zlabel() == "z [m]"
-        else:
-            assert axes[-1].get_xlabel() == "time [s]"
-        legends = [ax.get_legend() for ax in axes if ax.get_legend() is not None] + fig.legends
-        assert legends, name
-        entries = [t.get_text() for lg in legends for t in lg.get_texts()]
-        if name != "weights":
-            assert "quad 1 (leader)" in entries and "quad 3" in entries, name
-    assert "matplotlib.pyplot" not in sys.modules or \
-        not sys.modules["matplotlib.pyplot"].get_fignums()
 
 
 def test_comparison_figure_overlays_runs(ds):

@@ -176,9 +176,10 @@ def formation_figure(ds: xr.Dataset) -> Figure:
                        label=f"safety {SAFETY_SPANS:g} l = {safety:.2f} m (1 span clearance)")
         if np.isfinite(d_min) and a <= t[j_min] <= b:
             ax.plot(t[j_min], d_min, "o", color=SAFETY_COLOR, ms=4)
+            right = t[j_min] > a + 0.6 * (b - a)      # the label stays inside the panel
             ax.annotate(f"closest {d_min:.2f} m at {t[j_min]:.1f} s", (t[j_min], d_min),
-                        xytext=(6, -10), textcoords="offset points", fontsize=7,
-                        color=SAFETY_COLOR)
+                        xytext=(-6 if right else 6, -10), textcoords="offset points",
+                        fontsize=7, color=SAFETY_COLOR, ha="right" if right else "left")
         ax.set_ylim(bottom=0.0)
         ax.set_ylabel("distance [m]")
         ax.set_title(title, loc="left", fontsize=8, color="#333333", pad=3)

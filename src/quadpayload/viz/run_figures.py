@@ -145,7 +145,7 @@ def trajectories_3d(ds: xr.Dataset, *, n_cables: int = 7) -> Figure:
     payload and the cables at a few instants (paper Fig. 31)."""
     fig = new_figure((7.2, 6.4))
     ax = fig.add_subplot(projection="3d")
-    fig.subplots_adjust(left=0.02, right=0.95, bottom=0.03)
+    fig.subplots_adjust(left=0.02, right=0.95, bottom=0.07)
     t = _time(ds)
     idx = stride(t)
     pos = ds["position"].values[idx]
