@@ -17,6 +17,7 @@ envelope per bucket, which keeps chattering visible as a band instead of aliasin
 from __future__ import annotations
 
 import functools
+import io
 import math
 import textwrap
 from collections.abc import Sequence
@@ -33,6 +34,7 @@ from quadpayload.sim.store import atomic_write
 FORMATS = ("png", "pdf", "svg")
 MAX_POINTS = 1400          # per drawn line: a min/max pair per pixel column of a panel
 PNG_DPI = 200
+PNG_COLORS = 256          # the palette of a saved PNG
 
 # one style for every figure (applied while a figure is built and saved)
 STYLE = {
@@ -259,6 +261,21 @@ def inside_canvas(fig: Figure, tolerance_px: float = 1.0) -> bool:
 
 # --- saving ------------------------------------------------------------------------------------
 
+def _write_png(fig: Figure, path: Path, dpi: int) -> None:
+    """The figure rendered at ``dpi`` and stored with a palette of :data:`PNG_COLORS` colours:
+    a line figure has few colours beyond its anti-aliasing, and the palette makes the file
+    (and the report that embeds it) about a third of the full-colour one."""
+    from PIL import Image
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="raw", dpi=dpi)
+    width = int(round(fig.get_figwidth() * dpi))
+    height = len(buf.getvalue()) // (4 * width)
+    image = Image.frombuffer("RGBA", (width, height), buf.getvalue(), "raw", "RGBA", 0, 1)
+    image = image.convert("RGB").quantize(PNG_COLORS, method=Image.Quantize.FASTOCTREE)
+    image.save(path, format="png", compress_level=6, dpi=(dpi, dpi))
+
+
 def save_figure(fig: Figure, stem: str | Path, formats: Sequence[str] = FORMATS, *,
                 dpi: int = PNG_DPI) -> list[Path]:
     """Write ``fig`` as ``<stem>.<fmt>`` for every format, each with ``store.atomic_write``
@@ -269,8 +286,9 @@ def save_figure(fig: Figure, stem: str | Path, formats: Sequence[str] = FORMATS,
     with matplotlib.rc_context(STYLE):
         for fmt in formats:
             path = stem.with_name(f"{stem.name}.{fmt}")
-            extra = {"pil_kwargs": {"compress_level": 2}} if fmt == "png" else {}
-            written.append(atomic_write(
-                path, lambda tmp, fmt=fmt, extra=extra: fig.savefig(tmp, format=fmt, dpi=dpi,
-                                                                    **extra)))
+            if fmt == "png":
+                written.append(atomic_write(path, lambda tmp: _write_png(fig, tmp, dpi)))
+            else:
+                written.append(atomic_write(
+                    path, lambda tmp, fmt=fmt: fig.savefig(tmp, format=fmt, dpi=dpi)))
     return written
