@@ -300,13 +300,13 @@ def _caption(r: RunRecord | None, name: str, comparison: bool = False,
 
 def _figures(records: list[RunRecord], meta: dict[str, Any]) -> Section:
     section = Section("Figures")
+    sampled = {r.group for r in records
+               if r.scenario is not None and r.scenario.sim.control == "sampled"}
     for group, paths in meta.get("comparison_figures", {}).items():
         pngs = [p for p in paths if p.endswith(".png")]
-        sampled = any(r.group == group and r.scenario is not None
-                      and r.scenario.sim.control == "sampled" for r in records)
         if pngs:
             section.sections.append(Section(f"{group}: the controllers overlaid", [
-                Figure(p, f"{group}: {_caption(None, _stem(p), True, sampled)}")
+                Figure(p, f"{group}: {_caption(None, _stem(p), True, _group(p) in sampled)}")
                 for p in pngs]))
     for r in records:
         pngs = [p for p in r.figures if p.endswith(".png")]
@@ -318,6 +318,11 @@ def _figures(records: list[RunRecord], meta: dict[str, Any]) -> Section:
     if not section.sections:
         section.blocks.append(Paragraph("No figures were drawn."))
     return section
+
+
+def _group(path: str) -> str:
+    """The group id of a comparison figure ``compare-<group>_<quantity>.png``."""
+    return Path(path).stem.split("_", 1)[0].removeprefix("compare-")
 
 
 def _stem(path: str) -> str:
