@@ -74,7 +74,7 @@ def _check(fig: Figure, ds, name: str) -> None:
             assert ax.get_xlabel() == "time [s]", name
         for ax, w in zip(grid[0], timeaxes.time_windows(ds, switching=name in SWITCHING),
                          strict=True):
-            assert ax.get_title("left") == w.title
+            assert ax.get_title("left").split(",")[0] == w.title.split(",")[0]
     for ax in axes:                                           # no empty panel
         assert ax.lines or ax.collections or ax.patches, (name, ax.get_ylabel())
         if ax.name == "3d":

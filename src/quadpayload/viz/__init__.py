@@ -1,3 +1,3 @@
-"""Figures of one run (run_figures), of several (compare) and of sweeps (sweep_plots), their
-shared style and per-controller presentation data, and export of a result to MATLAB and CSV.
-Imports ``config``, ``core`` (the parts' labels) and ``sim``."""
+"""Figures of one run (run_figures, formation, model_figures, in the time columns of timeaxes),
+of several (compare) and of sweeps (sweep_plots), their style, presentation data and captions,
+and export of a result to MATLAB and CSV. Imports ``config``, ``core`` and ``sim``."""

@@ -27,7 +27,12 @@ from quadpayload.viz.style import (
     save_figure,
     styled,
 )
-from quadpayload.viz.timeaxes import plot_columns, window_figure, zoom_columns
+from quadpayload.viz.timeaxes import (
+    plot_columns,
+    unzoomed_titles,
+    window_figure,
+    zoom_columns,
+)
 
 # quantity -> (logged variable, axis label per component, what the title calls it)
 COMPARISONS = {
@@ -104,6 +109,7 @@ def comparison_figure(datasets: dict[str, xr.Dataset], name: str, *, title: str 
             row[0].text(0.01, LYAPUNOV_FLOOR, f"floor {LYAPUNOV_FLOOR:.0e}: smaller values "
                         "drawn on it", transform=row[0].get_yaxis_transform(), fontsize=7,
                         color="#444444", va="bottom")
+            unzoomed_titles(row, windows)
             continue
         t0 = arrays[0][0]
         same_time = all(t.shape == t0.shape for t, _ in arrays)

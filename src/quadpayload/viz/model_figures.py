@@ -30,7 +30,13 @@ from quadpayload.viz.style import (
     log_axis,
     styled,
 )
-from quadpayload.viz.timeaxes import mark_end, plot_columns, window_figure, zoom_columns
+from quadpayload.viz.timeaxes import (
+    mark_end,
+    plot_columns,
+    unzoomed_titles,
+    window_figure,
+    zoom_columns,
+)
 
 FLOOR_DECADES = 10.0     # the log axis of V spans this many decades under its largest value
 V_LABEL = "V, eq. 16 [mixed]"
@@ -83,6 +89,7 @@ def lyapunov(ds: xr.Dataset) -> Figure:
     """The Lyapunov function V = sum_k s_k^2 / 2 of eq. 16 per quad, log scale."""
     fig, axes, windows = window_figure(ds, 1, row_height=2.6)
     _lyapunov_row(axes[0], windows, ds["time"].values, ds["lyapunov"].values, quad_names(ds))
+    unzoomed_titles(axes[0], windows)
     mark_end(axes[0], ds)
     return finish(fig, axes, f"{run_label(ds)}: Lyapunov function of eq. 16", describe(ds),
                   diverged=diverged(ds))

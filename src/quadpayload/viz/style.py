@@ -206,11 +206,6 @@ def header(fig: Figure, title: str, subtitle: str = "", *, diverged: bool = Fals
     fig.subplots_adjust(top=1.0 - y / h)
 
 
-def add_titles(fig: Figure, title: str, subtitle: str, diverged: bool = False) -> None:
-    """Title and subtitle alone (a figure whose legend sits elsewhere): :func:`header`."""
-    header(fig, title, subtitle, diverged=diverged)
-
-
 def panel_label(ax, text: str) -> None:
     """A small grey note at the right of a panel's top edge (the paper's figure number)."""
     if text:

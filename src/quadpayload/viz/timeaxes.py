@@ -105,6 +105,14 @@ def window_figure(ds: xr.Dataset, rows: int, *, switching: bool = False,
     return fig, axes, windows
 
 
+def unzoomed_titles(axes_row, windows) -> None:
+    """Column titles that say "whole run" alone, for a row whose y axis is not zoomed (a log
+    scale spans the steady state already)."""
+    for ax, w in zip(axes_row, windows, strict=True):
+        if w.zoom_after is not None and w.kind == "whole":
+            ax.set_title("whole run", loc="left", fontsize=8, color="#333333", pad=3)
+
+
 def _span(t: np.ndarray, start: float, end: float) -> slice:
     """The samples of [start, end], one more on each side (lines reach the axes' edges)."""
     i0 = max(int(np.searchsorted(t, start, side="left")) - 1, 0)
