@@ -79,6 +79,7 @@ def test_plot_command_redraws_every_figure(result_nc, ds, tmp_path, capsys):
         pdf = tmp_path / "figs" / f"cable-nsmc_{name}.pdf"
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
         assert pdf.read_bytes()[:5] == b"%PDF-"
+        assert b"<svg" in png.with_suffix(".svg").read_bytes()[:400]
         assert str(png) in out
     assert not list((tmp_path / "figs").glob(".*"))        # no temporary files left
 

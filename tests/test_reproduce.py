@@ -53,7 +53,8 @@ def study(tmp_path_factory):
     buf = io.StringIO()
     with contextlib.redirect_stdout(buf):
         code = cli.main(["reproduce", "--out", str(out), "--t-final", str(T_FINAL), "--literal",
-                         "--only", ",".join(RUNS), "--jobs", "2", "--quiet"])
+                         "--only", ",".join(RUNS), "--jobs", "2", "--quiet",
+                         "--formats", "png,pdf"])
     return out, code, buf.getvalue()
 
 
