@@ -25,6 +25,7 @@ import xarray as xr
 from html_checks import check_self_contained
 
 from quadpayload import cli
+from quadpayload.study.beyond import BEYOND_RUNS
 from quadpayload.study.claims import evaluate_claims, judge_stored_claims
 from quadpayload.study.records import RunRecord
 from quadpayload.study.reproduce import CHATTER_OVERRIDES, LITERAL_VARIANTS, study_runs
@@ -53,7 +54,8 @@ def study(tmp_path_factory):
     buf = io.StringIO()
     with contextlib.redirect_stdout(buf):
         code = cli.main(["reproduce", "--out", str(out), "--t-final", str(T_FINAL), "--literal",
-                         "--only", ",".join(RUNS), "--jobs", "2", "--quiet"])
+                         "--only", ",".join(RUNS), "--jobs", "2", "--quiet",
+                         "--formats", "png,pdf"])
     return out, code, buf.getvalue()
 
 
@@ -85,9 +87,13 @@ def test_default_study_runs():
     ids = [r.run_id for r in runs]
     assert ids == ["paper-smc-known", "paper-smc-unknown", "paper-nsmc", "cable-smc-known",
                    "cable-smc-unknown", "cable-nsmc", "chatter-smc-known", "chatter-smc-unknown",
-                   "chatter-nsmc"]
+                   "chatter-nsmc", *(r[0] for r in BEYOND_RUNS)]
     for r in runs:
-        if r.group == "chatter":
+        if r.group == "beyond":
+            assert r.run_id.startswith(("tilt-", "cable-", "chatter-"))
+            if r.run_id.startswith("chatter-"):
+                assert CHATTER_OVERRIDES.items() <= r.overrides.items()
+        elif r.group == "chatter":
             assert r.source == r.run_id.replace("chatter-", "paper-")
             assert r.overrides == CHATTER_OVERRIDES
         else:
@@ -96,6 +102,7 @@ def test_default_study_runs():
                                  "controller.gains": "paper-magnitudes",
                                  "sim.log_interval": 0.01}
     assert [r.run_id for r in study_runs(cable=False)] == [i for i in ids if "cable" not in i]
+    assert [r.run_id for r in study_runs(beyond=False)] == ids[:9]
     literal = [r for r in study_runs(literal=True) if r.group == "literal"]
     assert [r.resolution for r in literal] == ["R7", "R14", "R13", "R2", "R5"]
     assert len(literal) == len(LITERAL_VARIANTS)

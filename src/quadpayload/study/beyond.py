@@ -32,8 +32,8 @@ from quadpayload.study.verdicts import (
 )
 
 TILT = {"controller.tracking": "tilt"}
-CHATTER = {"sim.control": "sampled", "sim.control_rate": 100,
-           "controller.gains": "paper-magnitudes", "sim.log_interval": 0.01}
+# a run of the chattering study: reproduce adds its overrides (100 Hz ZOH, eta = eps = 50)
+CHATTER = "chatter"
 
 # (run id, shipped scenario, overrides, label, purpose), in the order they are reported
 BEYOND_RUNS: tuple[tuple[str, str, dict[str, Any], str, str], ...] = (
@@ -50,9 +50,10 @@ BEYOND_RUNS: tuple[tuple[str, str, dict[str, Any], str, str], ...] = (
      "P2, hybrid NSMC whose force estimate sets the tilt"),
     ("cable-smc-unknown-integral", "cable-smc-unknown-integral", {},
      "SMC unknown, integral surfaces", "P2, integral sliding surfaces"),
-    ("chatter-smc-unknown-sign", "paper-smc-unknown", {**CHATTER, "controller.switching": "sign"},
+    ("chatter-smc-unknown-sign", "paper-smc-unknown",
+     {CHATTER: True, "controller.switching": "sign"},
      "SMC unknown, sign", "100 Hz ZOH, eta = eps = 50, sign switching"),
-    ("chatter-smc-unknown-st", "paper-smc-unknown-st", dict(CHATTER),
+    ("chatter-smc-unknown-st", "paper-smc-unknown-st", {CHATTER: True},
      "SMC unknown, super-twisting", "100 Hz ZOH, eta = eps = 50, super-twisting"),
 )
 BEYOND_FIGURES = ("position_error", "inputs")
