@@ -14,7 +14,7 @@ import pytest
 from quadpayload import formation_offsets, formation_positions, load_scenario
 from quadpayload.core import layout
 from quadpayload.core.formation import desired_states, leader_state
-from quadpayload.sim.assemble import trajectory_vector
+from quadpayload.core.reference import trajectory_vector
 
 SQRT3 = math.sqrt(3.0)
 

@@ -213,8 +213,48 @@ def test_quad_metrics_are_those_of_the_run_mapping():
     steady, _ = sample_window(TIME, 20.0)
     err, u = np.zeros((TIME.size, 3)), np.zeros((TIME.size, 4))
     err[:, 1], u[:, 0], u[:, 3] = 0.05, HOVER, np.where(TIME < 1.0, 4.0, 1.0)
+    distances = ("quad", "min_quad_distance_m", "min_quad_distance_after_transient_m")
     assert quad_metrics(TIME, err, u, steady, steady, 1 / RATE, 5.0) == \
-        {k: v for k, v in m["quads"][1].items() if k != "quad"}
+        {k: v for k, v in m["quads"][1].items() if k not in distances}
+
+
+def test_quad_distances_over_the_whole_run_and_after_the_transient():
+    # three quads on the 3-4-5 triangle; before 20 s (the transient) quad 3 passes 0.5 m from
+    # quad 1 (at t = 10 s), after it the triangle holds: team minimum 0.5 m over the run and
+    # 3 m after the transient; nearest neighbours after it: quad 1 -> 3, quad 2 -> 3,
+    # quad 3 -> 4 (to quad 1)
+    position = np.tile(TRIANGLE, (TIME.size, 1, 1))
+    position[TIME == 10.0, 2] = [0.0, 0.5, 0.0]
+    zeros = np.zeros_like(position)
+    m = compute_metrics(TIME, position, zeros, np.zeros((TIME.size, 3, 4)))
+    assert m["min_quad_distance_m"] == pytest.approx(0.5, rel=1e-15)
+    assert m["min_quad_distance_after_transient_m"] == pytest.approx(3.0, rel=1e-15)
+    assert [q["min_quad_distance_m"] for q in m["quads"]] == pytest.approx([0.5, 3.0, 0.5])
+    assert [q["min_quad_distance_after_transient_m"] for q in m["quads"]] == \
+        pytest.approx([3.0, 3.0, 4.0])
+
+
+def test_payload_errors_of_a_hand_made_run():
+    # the payload lags its reference by the first-order step response in x, sits 0.1 m too low
+    # (z) and has no y error: steady x error a + b mean(r^k) over the window, RMS as in
+    # test_first_order_step_response_steady_error_and_rms; z: 0.1 both ways
+    n_t = TIME.size
+    actual = np.zeros((n_t, 3))
+    desired = np.zeros((n_t, 3))
+    desired[:, 0] = _first_order_error()
+    desired[:, 2] = 0.1
+    zeros = np.zeros((n_t, 2, 3))
+    zeros[:, 1, 0] = 3.0
+    m = compute_metrics(TIME, zeros, np.zeros((n_t, 2, 3)), np.zeros((n_t, 2, 4)),
+                        payload_position=actual, payload_position_d=desired)
+    mean_sq = (A_OFF**2 + 2 * A_OFF * B_STEP * _geometric_mean(R, 0, K)
+               + B_STEP**2 * _geometric_mean(R * R, 0, K))
+    assert m["payload"]["steady_error_m"] == pytest.approx(
+        {"x": A_OFF + B_STEP * _geometric_mean(R, W0, K), "y": 0.0, "z": 0.1}, rel=1e-12)
+    assert m["payload"]["rms_error_m"] == pytest.approx(
+        {"x": math.sqrt(mean_sq), "y": 0.0, "z": 0.1}, rel=1e-12)
+    assert headline(m)["payload_steady_ez_m"] == pytest.approx(0.1, rel=1e-12)
+    assert "payload" not in _two_quad_run(with_payload=False)
 
 
 def test_metrics_of_a_lone_sample_have_no_quads():

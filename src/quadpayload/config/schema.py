@@ -118,6 +118,15 @@ class FormationParams(Section):
     beta_leader: Angle = quantity(math.pi / 2, "rad", "leader azimuth beta_L^d")
 
 
+class ReferenceConfig(Section):
+    """The reference stage: the leader's trajectory and the formation (eqs. 3-7)."""
+
+    smooth_start: NonNegFloat = quantity(
+        0.0, "s", "blend every quad's reference (and the geometric controller's payload "
+                  "reference) from its initial state to the formation trajectory with a "
+                  "quintic over this time; 0: the paper's step start")
+
+
 class SimConfig(Section):
     t_final: PositiveFloat = quantity(120.0, "s", "duration of the run")
     dt: PositiveFloat = quantity(0.001, "s", "integrator step (RK4)")
@@ -199,6 +208,7 @@ class Scenario(Section):
     formation: FormationParams = FormationParams()
     leader: Leader = Field(RampLeader(), description="the leader's trajectory; each kind has "
                                                      "its own keys")
+    reference: ReferenceConfig = ReferenceConfig()
     plant: PlantConfig = PlantConfig()
     controller: ControllerConfig = Field(
         default_factory=_default_controller,

@@ -99,6 +99,36 @@ def _min_jerk(tau):
     return s, ds, dds
 
 
+@kernel(inline="always")
+def smooth_start_blend(t, duration, start, start_yaw, row):
+    """Blend one reference ``row`` (layout ``R_*``, position, velocity, acceleration, yaw, its
+    rate and acceleration at time ``t``) from the constant ``start`` (3,) [m] and ``start_yaw``
+    [rad] with the quintic :func:`_min_jerk` over ``duration`` [s] (the smooth start), in place.
+
+    With ``b = s(t / T)`` the blend of a trajectory r is ``p0 + b (r - p0)``, so its rate is
+    ``b' (r - p0) + b r'`` and its acceleration ``b'' (r - p0) + 2 b' r' + b r''``: at t = 0
+    the start at rest, at t = T the trajectory with its derivatives (b = 1, b' = b'' = 0). A
+    zero ``duration`` or ``t >= duration`` leaves the row unchanged (the paper's step start).
+    """
+    if duration <= 0.0 or t >= duration:
+        return
+    tau = max(t, 0.0) / duration
+    b, db, ddb = _min_jerk(tau)
+    db /= duration
+    ddb /= duration * duration
+    for a in range(3):
+        d = row[L.R_POS + a] - start[a]
+        v = row[L.R_VEL + a]
+        row[L.R_ACC + a] = ddb * d + 2.0 * db * v + b * row[L.R_ACC + a]
+        row[L.R_VEL + a] = db * d + b * v
+        row[L.R_POS + a] = start[a] + b * d
+    d = row[L.R_PSI] - start_yaw
+    v = row[L.R_PSID]
+    row[L.R_PSIDD] = ddb * d + 2.0 * db * v + b * row[L.R_PSIDD]
+    row[L.R_PSID] = db * d + b * v
+    row[L.R_PSI] = start_yaw + b * d
+
+
 @kernel()
 def leader_state(t, traj, out):
     """Leader's desired position, velocity, acceleration (world frame, m, m/s, m/s^2) and yaw,
@@ -183,10 +213,29 @@ def quad_references(t, traj, quad_offsets, out):
         out[i, L.R_POS + 1] += quad_offsets[i, 1]
 
 
-def desired_states(times, traj, quad_offsets) -> np.ndarray:
-    """Vectorised :func:`quad_references` over ``times`` (s): returns (T, N, NREF)."""
+@kernel(inline="always")
+def payload_reference(t, traj, payload_offset, drop, duration, start, out):
+    """Desired payload state at time ``t`` into ``out`` (NREF,) (layout ``R_*``): the leader's
+    trajectory moved by the constant ``payload_offset`` (2,) [m] (eq. 6) and ``drop`` [m] down
+    (``L cos alpha``, eq. 3), blended from ``start`` (3,) [m] over the smooth start
+    ``duration`` [s]. Its yaw rows are the leader's (unused by the payload)."""
+    leader_state(t, traj, out)
+    out[L.R_POS + 0] += payload_offset[0]
+    out[L.R_POS + 1] += payload_offset[1]
+    out[L.R_POS + 2] -= drop
+    smooth_start_blend(t, duration, start, out[L.R_PSI], out)
+
+
+def desired_states(times, traj, quad_offsets, *, smooth_start: float = 0.0, start=None,
+                   start_yaw: float = 0.0) -> np.ndarray:
+    """Vectorised :func:`quad_references` over ``times`` (s): returns (T, N, NREF); with a
+    ``smooth_start`` [s], blended from ``start`` (N, 3) [m] and ``start_yaw`` [rad]
+    (:func:`smooth_start_blend`)."""
     times = np.atleast_1d(np.asarray(times, dtype=float))
     out = np.empty((times.size, quad_offsets.shape[0], L.NREF))
     for k, t in enumerate(times):
         quad_references(t, traj, quad_offsets, out[k])
+        if smooth_start > 0.0:
+            for i in range(quad_offsets.shape[0]):
+                smooth_start_blend(t, smooth_start, start[i], start_yaw, out[k, i])
     return out

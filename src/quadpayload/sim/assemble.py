@@ -20,9 +20,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from quadpayload.core import layout as L
-from quadpayload.core.formation import formation_angles, formation_offsets, leader_state
 from quadpayload.core.plants.quadrotor import TRIG_WIDTH
-from quadpayload.core.reference import trajectory_vector
+from quadpayload.core.reference import scenario_context
 from quadpayload.core.stages import STAGES, Diagnostic, Part, get
 
 Loop = namedtuple("Loop", STAGES)
@@ -132,18 +131,7 @@ def parts_of(s) -> dict[str, Part]:
 
 def _context(s) -> dict:
     """Quantities that several parts derive from the scenario, computed once."""
-    n = s.formation.n
-    _, offsets = formation_offsets(n, s.cable.length, s.formation.alpha, s.formation.beta_leader)
-    traj = trajectory_vector(s)
-    if s.initial.quad_positions is not None:
-        start = np.asarray(s.initial.quad_positions, dtype=float)
-    else:  # at rest on the ground under the formation positions at t = 0
-        ref = np.zeros(L.NREF)
-        leader_state(0.0, traj, ref)
-        start = np.zeros((n, 3))
-        start[:, :2] = ref[:2] + offsets
-    return {"offsets": offsets, "traj": traj, "start_positions": start,
-            "beta": formation_angles(n, s.formation.beta_leader)}
+    return scenario_context(s)
 
 
 def assemble(s) -> Assembly:

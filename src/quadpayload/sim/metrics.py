@@ -5,7 +5,9 @@ Per quad and axis: steady error (mean e over the last ``steady_window`` s), RMS 
 whole run and after ``transient`` s; per input: peak |u|, steady |u| (mean over the last window),
 chattering as total variation per second after ``transient`` s and as the share of the input's
 variance above ``hf_cutoff`` Hz. Plus two safety figures the paper never reports: the smallest
-distance between two quads and between a quad and the payload. With rotor-level actuators, per
+distance between two quads (over the whole run and after ``transient`` s, for the team and for
+each quad to its nearest neighbour) and between a quad and the payload. With a payload, its
+steady and RMS position errors (the ``payload`` block). With rotor-level actuators, per
 quad: the share of the logged samples at which any rotor is at a limit, and the peak rotor force.
 """
 
@@ -78,6 +80,27 @@ def min_pairwise_distance(positions: np.ndarray, max_elements: int = 1 << 21) ->
     return best
 
 
+def nearest_quad_distance(positions: np.ndarray) -> np.ndarray:
+    """Each point's smallest distance [m] to any other point over time: (N,) from positions
+    (T, N, 3) [m]; infinite for fewer than two points or no samples."""
+    n_t, n = positions.shape[:2]
+    best = np.full(n, math.inf)
+    if n < 2 or n_t == 0:
+        return best
+    for i in range(n):
+        others = np.delete(positions, i, axis=1) - positions[:, i:i + 1, :]
+        best[i] = float(np.sqrt((others ** 2).sum(-1)).min())
+    return best
+
+
+def payload_metrics(position_error: np.ndarray, steady: np.ndarray) -> dict:
+    """The payload's ``steady_error_m`` (mean over the ``steady`` mask) and ``rms_error_m``
+    (whole run) per axis, from its ``position_error`` (T, 3) [m], desired - actual."""
+    return {"steady_error_m": {a: float(position_error[steady, k].mean())
+                               for k, a in enumerate(AXES)},
+            "rms_error_m": {a: rms(position_error[:, k]) for k, a in enumerate(AXES)}}
+
+
 def min_distance_to(positions: np.ndarray, point: np.ndarray) -> float:
     """Smallest distance [m] between any of the points ``positions`` (T, N, 3) [m] and the
     moving ``point`` (T, 3) [m] at the same sample (a quad and the payload)."""
@@ -113,6 +136,7 @@ def rotor_metrics(rotor_force: np.ndarray, rotor_saturated: np.ndarray) -> dict:
 
 def compute_metrics(time: np.ndarray, position: np.ndarray, position_error: np.ndarray,
                     u: np.ndarray, *, payload_position: np.ndarray | None = None,
+                    payload_position_d: np.ndarray | None = None,
                     tension: np.ndarray | None = None, rotor_force: np.ndarray | None = None,
                     rotor_saturated: np.ndarray | None = None, status: str = "completed",
                     message: str = "completed", steady_window: float = 20.0,
@@ -126,6 +150,8 @@ def compute_metrics(time: np.ndarray, position: np.ndarray, position_error: np.n
     position_error : (T, N, 3) array, m: desired - actual position of each quad.
     u : (T, N, 4) array: each quad's inputs u1 [N], u2..u4 [N m].
     payload_position : (T, 3) array, m, or None for a run without a payload.
+    payload_position_d : (T, 3) array, m, the desired payload position (with a payload): the
+        ``payload`` block gets its steady and RMS errors.
     tension : (T, N) array, N, the cables' tensions (with a payload).
     rotor_force, rotor_saturated : (T, N, 4) arrays, N and 0/1, with rotor-level actuators
         (each quad then gets ``rotor_saturation_fraction`` and ``peak_rotor_force_n``).
@@ -144,6 +170,11 @@ def compute_metrics(time: np.ndarray, position: np.ndarray, position_error: np.n
     quads = [{"quad": i + 1, **quad_metrics(time, position_error[:, i], u[:, i], steady, after,
                                              dt, hf_cutoff)}
              for i in range(position_error.shape[1])]
+    nearest = nearest_quad_distance(position)
+    nearest_after = nearest_quad_distance(position[after])
+    for i, q in enumerate(quads):
+        q["min_quad_distance_m"] = float(nearest[i])
+        q["min_quad_distance_after_transient_m"] = float(nearest_after[i])
     if rotor_force is not None and rotor_saturated is not None:
         for i, q in enumerate(quads):
             q.update(rotor_metrics(rotor_force[:, i], rotor_saturated[:, i]))
@@ -158,12 +189,15 @@ def compute_metrics(time: np.ndarray, position: np.ndarray, position_error: np.n
         "short_run": bool(short),
         "quads": quads,
         "min_quad_distance_m": min_pairwise_distance(position),
+        "min_quad_distance_after_transient_m": min_pairwise_distance(position[after]),
         "min_quad_payload_distance_m": None,
         "max_tension_n": None,
     }
     if payload_position is not None:
         out["min_quad_payload_distance_m"] = min_distance_to(position, payload_position)
         out["max_tension_n"] = None if tension is None else float(tension.max())
+        if payload_position_d is not None:
+            out["payload"] = payload_metrics(payload_position_d - payload_position, steady)
     return out
 
 
@@ -181,5 +215,11 @@ def headline(metrics: dict) -> dict:
         row[f"steady_{n}"] = max(d["steady_abs_u"][n] for d in q)
         row[f"tv_{n}_per_s"] = max(d["chattering_tv_per_s"][n] for d in q)
     row["min_quad_distance_m"] = metrics["min_quad_distance_m"]
+    row["min_quad_distance_after_transient_m"] = metrics.get(
+        "min_quad_distance_after_transient_m")
+    payload = metrics.get("payload")
+    for a in AXES:
+        row[f"payload_steady_e{a}_m"] = (abs(payload["steady_error_m"][a]) if payload
+                                         else None)
     row["min_quad_payload_distance_m"] = metrics["min_quad_payload_distance_m"]
     return row

@@ -128,6 +128,16 @@ class Result:
         return self.states[:, off:off + L.NPAY]
 
     @property
+    def payload_position_d(self) -> np.ndarray:
+        """(T, 3) desired payload position [m]: the formation's, with the smooth start from the
+        payload's initial position (:func:`quadpayload.core.reference.payload_references`)."""
+        from quadpayload.core.reference import payload_references
+
+        payload = self.payload_states
+        start = None if payload is None or self.time.size == 0 else payload[0, 0:3]
+        return payload_references(self.scenario, self.time, start)[:, L.R_POS:L.R_POS + 3]
+
+    @property
     def status_word(self) -> str:
         """``completed`` or ``diverged`` (metrics.json and the dataset's ``status``)."""
         return "completed" if self.completed else "diverged"
@@ -145,6 +155,7 @@ class Result:
         metrics = compute_metrics(
             self.time, self.quad_states[:, :, 0:3], self.position_error, self.logged("u"),
             payload_position=None if payload is None else payload[:, 0:3],
+            payload_position_d=None if payload is None else self.payload_position_d,
             tension=self.logged("tension") if "tension" in logged else None,
             rotor_force=self.logged("rotor_force") if rotors else None,
             rotor_saturated=self.logged("rotor_saturated") if rotors else None,
@@ -221,14 +232,7 @@ def dataset_content(r: Result) -> tuple[dict, dict, dict]:
         data["slack"] = (("time", "quad"), (r.logged("tension") <= 0.0).astype(np.int8),
                          {"long_name": "1 where the cable carries no tension"})
     s = r.scenario
-    payload_d = pos_d[:, 0, :].copy()
-    from quadpayload.core.formation import formation_offsets
-
-    payload_offset, _ = formation_offsets(n, s.cable.length, s.formation.alpha,
-                                          s.formation.beta_leader)
-    payload_d[:, :2] += payload_offset
-    payload_d[:, 2] -= s.cable.length * np.cos(s.formation.alpha)
-    data["payload_position_d"] = (("time", "axis"), payload_d,
+    data["payload_position_d"] = (("time", "axis"), r.payload_position_d,
                                   {"units": "m", "long_name": "desired payload position"})
     for name, (dims, values, var_attrs) in r.series.items():
         # a series that names the logged variable it ``adds_to`` is an offset of it (the
