@@ -6,5 +6,11 @@ from quadpayload.core import (
     sensors,  # noqa: F401
 )
 from quadpayload.core.actuators import ideal, rotors  # noqa: F401
-from quadpayload.core.controllers import nsmc, passive, smc_known, smc_unknown  # noqa: F401
+from quadpayload.core.controllers import (  # noqa: F401
+    geometric,
+    nsmc,
+    passive,
+    smc_known,
+    smc_unknown,
+)
 from quadpayload.core.plants import cable, paper  # noqa: F401
