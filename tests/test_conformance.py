@@ -51,3 +51,10 @@ def test_the_check_fails_on_actuators_that_log_less_than_they_declare(monkeypatc
 def test_unknown_kinds_are_refused_with_the_registered_ones():
     with pytest.raises(KeyError, match="registered: .*nsmc"):
         check_controller("lqr")
+
+
+def test_the_geometric_controller_is_checked_on_the_plants_with_a_payload_only():
+    passed = check_controller("geometric")
+    assert passed and all("on plant cable" in p for p in passed)
+    with pytest.raises(ConformanceError, match="accepts none"):
+        check_controller("geometric", plants=("paper",))

@@ -10,6 +10,7 @@ from quadpayload.core.controllers import (  # noqa: F401
     geometric,
     nsmc,
     passive,
+    pid,
     smc_known,
     smc_unknown,
 )
