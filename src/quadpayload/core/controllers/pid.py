@@ -57,7 +57,7 @@ class PIDConfig(ControllerSection):
     max_angular_acceleration: PositiveFloat = quantity(
         20.0, "rad/s^2", "limit of the attitude loop's commanded Euler accelerations")
     position_integral_limit: PositiveFloat = quantity(
-        2.0, "m s", "bound of each position integrator")
+        10.0, "m s", "bound of each position integrator")
     attitude_integral_limit: PositiveFloat = quantity(
         0.2, "rad s", "bound of each attitude integrator")
     nominal: NominalParams = NominalParams()
