@@ -23,7 +23,8 @@ from quadpayload.config.scenario import load_scenario
 DOCS = Path(__file__).resolve().parents[1] / "docs"
 COMMANDS = ("run", "scenarios", "show", "reproduce", "plot", "export", "sweep", "keys")
 
-SHIPPED = ["cable-nsmc", "cable-smc-known", "cable-smc-unknown", "field-nsmc", "field-smc-known",
+SHIPPED = ["cable-geometric", "cable-nsmc", "cable-pid", "cable-smc-known", "cable-smc-unknown",
+           "field-nsmc", "field-smc-known",
            "field-smc-unknown", "paper-nsmc", "paper-smc-known", "paper-smc-unknown"]
 AXES = {"x", "y", "z"}
 INPUTS = {"u1", "u2", "u3", "u4"}

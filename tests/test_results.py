@@ -23,6 +23,7 @@ def test_saved_result_reads_back_as_the_dataset(sid, tmp_path):
     of_dataset = compute_metrics(
         ds["time"].values, ds["position"].values, ds["position_error"].values, ds["u"].values,
         payload_position=ds["payload_position"].values if "payload_position" in ds else None,
+        payload_position_d=ds["payload_position_d"].values if "payload_position" in ds else None,
         tension=ds["tension"].values if "tension" in ds else None,
         status=ds.attrs["status"], message=ds.attrs["status_message"])
     assert json.loads(mj.read_text()) == json.loads(json.dumps(of_dataset))

@@ -18,7 +18,8 @@ from quadpayload.config.scenario import (
 )
 from quadpayload.config.schema import Scenario
 
-SHIPPED = ["cable-nsmc", "cable-smc-known", "cable-smc-unknown", "field-nsmc", "field-smc-known",
+SHIPPED = ["cable-geometric", "cable-nsmc", "cable-pid", "cable-smc-known", "cable-smc-unknown",
+           "field-nsmc", "field-smc-known",
            "field-smc-unknown", "paper-nsmc", "paper-smc-known", "paper-smc-unknown"]
 
 # (overrides on paper-smc-known, substrings the message must contain)
@@ -43,7 +44,7 @@ REFUSED = {
     "unknown nested key": ({"controller.etaa": 5}, ["controller.etaa", "unknown key"]),
     "wrong type": ({"formation.n": "three"}, ["formation.n", "valid integer", "'three'"]),
     "fractional n": ({"formation.n": 2.5}, ["formation.n", "valid integer"]),
-    "unknown choice": ({"controller.kind": "pid"}, ["controller.kind", "'nsmc'", "'pid'"]),
+    "unknown choice": ({"controller.kind": "lqr"}, ["controller.kind", "'nsmc'", "'pid'"]),
     "positions for another n": ({"formation.n": 4},
                                 ["initial.quad_positions", "3 positions", "formation.n = 4"]),
     "too few positions": ({"initial.quad_positions": [[0, 0, 0], [1, 1, 0]]},
