@@ -90,7 +90,7 @@ def test_default_study_runs():
                    "chatter-nsmc", *(r[0] for r in BEYOND_RUNS)]
     for r in runs:
         if r.group == "beyond":
-            assert r.run_id.startswith(("tilt-", "cable-", "chatter-"))
+            assert r.run_id.startswith(("tilt-", "cable-", "chatter-", "paper-"))
             if r.run_id.startswith("chatter-"):
                 assert CHATTER_OVERRIDES.items() <= r.overrides.items()
         elif r.group == "chatter":

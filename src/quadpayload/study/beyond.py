@@ -25,6 +25,7 @@ from quadpayload.study.verdicts import (
     Facts,
     Part,
     Read,
+    Text,
     at_most,
     judge,
     measure,
@@ -48,8 +49,16 @@ BEYOND_RUNS: tuple[tuple[str, str, dict[str, Any], str, str], ...] = (
      "P2, tilt feed-forward with the known cable force"),
     ("cable-nsmc-tilt", "cable-nsmc-tilt", {}, "NSMC residual, tilt (network force)",
      "P2, hybrid NSMC whose force estimate sets the tilt"),
+    ("cable-nsmc-tilt-smooth", "cable-nsmc-tilt", {"reference.smooth_start": 5.0},
+     "NSMC residual, tilt, 5 s smooth start", "P2, the hybrid NSMC from a smooth start"),
     ("cable-smc-unknown-integral", "cable-smc-unknown-integral", {},
      "SMC unknown, integral surfaces", "P2, integral sliding surfaces"),
+    ("cable-geometric", "cable-geometric", {}, "geometric (Lee, Sreenath, Kumar)",
+     "P2, cooperative geometric control of the payload, 5 s smooth start"),
+    ("cable-pid", "cable-pid", {}, "cascaded PID", "P2, the practitioner's cascade, 5 s smooth "
+                                                   "start"),
+    ("paper-pid", "cable-pid", {"plant.model": "paper"}, "cascaded PID",
+     "P1, the practitioner's cascade, 5 s smooth start"),
     ("chatter-smc-unknown-sign", "paper-smc-unknown",
      {CHATTER: True, "controller.switching": "sign"},
      "SMC unknown, sign", "100 Hz ZOH, eta = eps = 50, sign switching"),
@@ -108,21 +117,68 @@ TILT_REMOVES_OFFSET = Claim(
                 "an offset above {tol_xy:g} m remains"),),
 )
 
+def _top(name: str, run: str, key: str) -> Read:
+    """A top-level number of a run's metrics (e.g. its closest approach)."""
+    return Read(name, (run,), key, reduce="top")
+
+
+def _payload(name: str, run: str) -> Read:
+    """The norm of the payload's steady position error of a run (P2)."""
+    return Read(name, (run,), "steady_error_m", reduce="payload")
+
+
+def _at_least(name: str, key: str):
+    return lambda f: f[name] is not None and f[name] >= f.tol[key]
+
+
 NSMC_TILT = Claim(
     id="nsmc-tilt-p2",
     text="hybrid NSMC with tilt from its force estimate carries the payload on P2",
-    paper="steady |e_x|, |e_y| <= 0.08 m, |e_z| <= 0.01 m",
-    tolerance={"xy": 0.08, "z": 0.01},
+    paper="steady |e_x|, |e_y| <= 0.08 m, |e_z| <= 0.01 m; quads >= 2.9 m apart after the "
+          "transient (design side 3.46 m)",
+    tolerance={"xy": 0.08, "z": 0.01, "distance": 2.9},
     needs=("cable-nsmc-tilt", "cable-nsmc"),
     reads=(worst("exy", "cable-nsmc-tilt", "steady_error_m", "x", "y"),
            worst("ez", "cable-nsmc-tilt", "steady_error_m", "z"),
-           worst("exy_paper", "cable-nsmc", "steady_error_m", "x", "y")),
+           worst("exy_paper", "cable-nsmc", "steady_error_m", "x", "y"),
+           _top("after", "cable-nsmc-tilt", "min_quad_distance_after_transient_m"),
+           _top("whole", "cable-nsmc-tilt", "min_quad_distance_m"),
+           _top("whole_smooth", "cable-nsmc-tilt-smooth", "min_quad_distance_m")),
     ours=("worst steady |e_x|, |e_y| {exy:.3f} m, |e_z| {ez:.4f} m (the paper's surfaces: "
-          "{exy_paper:.2f} m)",),
+          "{exy_paper:.2f} m); closest approach after 20 s {after:.2f} m, over the whole run "
+          "{whole:.2f} m",
+          Text(" ({whole_smooth:.2f} m with a 5 s smooth start)", needs=("whole_smooth",))),
     parts=(Part(at_most("exy", "xy"), "x, y within {tol_xy:g} m",
                 "x, y: {exy:.3f} m above {tol_xy:g} m"),
-           Part(at_most("ez", "z"), "z within {tol_z:g} m", "z: {ez:.4f} m above {tol_z:g} m")),
+           Part(at_most("ez", "z"), "z within {tol_z:g} m", "z: {ez:.4f} m above {tol_z:g} m"),
+           Part(_at_least("after", "distance"),
+                "the formation keeps its radius after the transient",
+                "quads closer than {tol_distance:g} m after the transient"),
+           Part(None, "during the reaching phase from the paper's scattered start the quads "
+                      "pass close: nothing in the sliding-mode laws keeps them apart, and a "
+                      "smooth start's straight paths from that start cross", counts=False)),
     noted=("cable-nsmc-tilt",),
+)
+
+GEOMETRIC = Claim(
+    id="geometric-p2",
+    text="cooperative geometric control carries the payload on P2 and holds the formation",
+    paper="payload steady |e| <= 0.05 m; quads within 0.1 m of their design positions; quads "
+          ">= 2.9 m apart over the whole run",
+    tolerance={"payload": 0.05, "quads": 0.1, "distance": 2.9},
+    needs=("cable-geometric",),
+    reads=(_payload("payload", "cable-geometric"),
+           worst("quads", "cable-geometric", "steady_error_m", "x", "y", "z"),
+           _top("whole", "cable-geometric", "min_quad_distance_m")),
+    ours=("payload steady |e| {payload:.2g} m; quads' worst steady error {quads:.3f} m; closest "
+          "approach {whole:.2f} m (5 s smooth start)",),
+    parts=(Part(lambda f: f["payload"] <= f.tol["payload"], "payload within {tol_payload:g} m",
+                "payload: {payload:.3f} m above {tol_payload:g} m"),
+           Part(at_most("quads", "quads"), "quads within {tol_quads:g} m of the formation",
+                "quads: {quads:.3f} m from the formation"),
+           Part(_at_least("whole", "distance"), "quads at least {tol_distance:g} m apart",
+                "quads came within {whole:.2f} m")),
+    noted=("cable-geometric",),
 )
 
 INTEGRAL = Claim(
@@ -159,7 +215,8 @@ TWISTING = Claim(
                 "steady errors worse than sat's or sign's")),
 )
 
-BEYOND_CLAIMS: tuple[Claim, ...] = (TILT_REMOVES_OFFSET, NSMC_TILT, INTEGRAL, TWISTING)
+BEYOND_CLAIMS: tuple[Claim, ...] = (TILT_REMOVES_OFFSET, NSMC_TILT, INTEGRAL, TWISTING,
+                                    GEOMETRIC)
 CLAIM_HEADINGS = {"claim": "claim (beyond the paper)", "paper": "target", "ours": "ours",
                   "verdict": "verdict", "reason": "reason"}
 
@@ -184,12 +241,6 @@ COMPARISON_HEADINGS = (
 COMPARED_GROUPS = ("paper", "cable", "beyond")
 
 
-def _norm(block: Mapping[str, float] | None) -> float | None:
-    if not block:
-        return None
-    return sum(float(block[a]) ** 2 for a in "xyz") ** 0.5
-
-
 def comparison_rows(records: Sequence[RunRecord]) -> list[dict[str, Any]]:
     """One row per continuous-time run of the paper, cable and beyond groups (the sampled
     chattering runs are compared in the super-twisting claim instead)."""
@@ -201,8 +252,6 @@ def comparison_rows(records: Sequence[RunRecord]) -> list[dict[str, Any]]:
         if s is not None and s.sim.control == "sampled":
             continue
         m = r.metrics
-        payload = m.get("payload") or {}
-        after = [q.get("min_quad_distance_after_transient_m") for q in m["quads"]]
         rows.append({
             "run": r.run_id, "plant": "P1" if s is not None and s.plant.model == "paper"
             else "P2", "controller": r.label, "status": r.status,
@@ -211,14 +260,10 @@ def comparison_rows(records: Sequence[RunRecord]) -> list[dict[str, Any]]:
             "steady_ez_m": r.worst("steady_error_m", "z"),
             "rms_ex_m": r.worst("rms_error_m", "x"), "rms_ey_m": r.worst("rms_error_m", "y"),
             "rms_ez_m": r.worst("rms_error_m", "z"),
-            "payload_steady_m": _norm(payload.get("steady_error_m")),
-            "payload_rms_m": _norm(payload.get("rms_error_m")),
+            "payload_steady_m": r.payload_error("steady_error_m"),
+            "payload_rms_m": r.payload_error("rms_error_m"),
             "min_quad_distance_m": m.get("min_quad_distance_m"),
-            "min_quad_distance_after_transient_m": (
-                m.get("min_quad_distance_after_transient_m")
-                if "min_quad_distance_after_transient_m" in m
-                else (min(a for a in after if a is not None) if any(a is not None for a in after)
-                      else None)),
+            "min_quad_distance_after_transient_m": m.get("min_quad_distance_after_transient_m"),
             "peak_u1_n": r.worst("peak_abs_u", "u1"), "steady_u1_n": r.worst("steady_abs_u", "u1"),
             "tv_u123_per_s": r.worst("chattering_tv_per_s", "u1", "u2", "u3")})
     return rows

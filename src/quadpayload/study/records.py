@@ -54,6 +54,13 @@ class RunRecord:
         vals = [v for c in components for v in self.per_quad(metric, c)]
         return max(vals) if vals else float("nan")
 
+    def payload_error(self, metric: str = "steady_error_m") -> float | None:
+        """The norm of the payload's ``metric`` (x, y, z) [m]; None on a plant without one."""
+        block = (self.metrics.get("payload") or {}).get(metric)
+        if not block:
+            return None
+        return sum(float(block[a]) ** 2 for a in "xyz") ** 0.5
+
     def status_note(self) -> str:
         """`` [run status: message]`` for a run that did not complete, else nothing."""
         return "" if self.completed else f" [{self.run_id} {self.status}: {self.message}]"

@@ -37,9 +37,10 @@ Values = dict[str, Any]
 @dataclass(frozen=True)
 class Read:
     """A number a claim reads from ``metrics.json``: ``reduce`` is ``worst`` (the largest |value|
-    over the quads and ``components``), ``per_quad`` (a list, one component) or ``quads`` (the
-    number of quads), of the first of ``runs`` that ran, or with ``by_run`` as
-    ``{run: value}`` over every one of ``runs`` that ran."""
+    over the quads and ``components``), ``per_quad`` (a list, one component), ``quads`` (the
+    number of quads), ``top`` (a top-level number, ``metric`` its key) or ``payload`` (the norm
+    of the payload block's ``metric``, None without a payload), of the first of ``runs`` that
+    ran, or with ``by_run`` as ``{run: value}`` over every one of ``runs`` that ran."""
 
     name: str
     runs: tuple[str, ...]
@@ -67,6 +68,8 @@ REDUCE: dict[str, Callable[[Read, RunRecord], Any]] = {
     "worst": lambda read, rec: rec.worst(read.metric, *read.components),
     "per_quad": lambda read, rec: rec.per_quad(read.metric, read.components[0]),
     "quads": lambda read, rec: len(rec.metrics["quads"]),
+    "top": lambda read, rec: rec.metrics.get(read.metric),
+    "payload": lambda read, rec: rec.payload_error(read.metric),
 }
 
 
