@@ -21,7 +21,8 @@ from quadpayload.config.keys import scenario_keys, sections
 from quadpayload.config.scenario import load_scenario
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
-COMMANDS = ("run", "scenarios", "show", "reproduce", "plot", "export", "sweep", "keys")
+COMMANDS = ("run", "scenarios", "show", "reproduce", "plot", "export", "sweep", "keys",
+            "animate", "view")
 
 SHIPPED = ["cable-nsmc", "cable-smc-known", "cable-smc-unknown", "field-nsmc", "field-smc-known",
            "field-smc-unknown", "paper-nsmc", "paper-smc-known", "paper-smc-unknown"]

@@ -1,7 +1,8 @@
 """The command line's frame: the ``quadpayload`` parser, :func:`main`, the exit codes, the
 one-line errors and the interrupt handling. Each command lives in its own module of
 :mod:`quadpayload.cli` (``run``, ``scenarios``, ``show``, ``reproduce``, ``plot``, ``export``,
-``sweep``, ``keys``); its shared arguments in :mod:`quadpayload.cli.arguments`.
+``sweep``, ``keys``, ``animate``, ``view``); its shared arguments in
+:mod:`quadpayload.cli.arguments`.
 
 Exit codes: 0 success; 1 the simulation diverged (its files are still written); 2 bad input
 (an invalid scenario, a bad argument, an unwritable output folder), with one line on stderr
@@ -108,10 +109,22 @@ def register_command(adder: Callable[[Any], None]) -> Callable[[Any], None]:
 def _builtin_commands() -> list[Callable[[Any], None]]:
     """The package's own commands, in the order ``--help`` lists them. Imported here, not at
     the top, because their modules import this one (the exit codes, :class:`CliError`)."""
-    from quadpayload.cli import export, keys, plot, reproduce, run, scenarios, show, sweep
+    from quadpayload.cli import (
+        animate,
+        export,
+        keys,
+        plot,
+        reproduce,
+        run,
+        scenarios,
+        show,
+        sweep,
+        view,
+    )
 
     return [run.add_run, scenarios.add_scenarios, show.add_show, reproduce.add_reproduce,
-            plot.add_plot, export.add_export, sweep.add_sweep, keys.add_keys]
+            plot.add_plot, export.add_export, sweep.add_sweep, keys.add_keys,
+            animate.add_animate, view.add_view]
 
 
 def build_parser() -> argparse.ArgumentParser:

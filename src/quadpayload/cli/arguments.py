@@ -75,6 +75,16 @@ def figure_formats(text: str) -> tuple[str, ...]:
     return fmts
 
 
+def open_run(path: Path):
+    """The dataset of a run named on the command line by its folder (the ``--out`` of 'run', a
+    run folder of 'reproduce') or by its ``result.nc``."""
+    if path.is_dir():
+        if not (path / "result.nc").is_file():
+            raise CliError(f"{path}: not a run folder (no result.nc in it)")
+        path = path / "result.nc"
+    return open_result(path)
+
+
 def open_result(path: Path):
     """The dataset of a ``result.nc`` named on the command line; a missing, unreadable or
     foreign file is bad input."""

@@ -1,6 +1,7 @@
 """The report as data: a :class:`Document` of nested :class:`Section` s (each with a unique
 anchor), holding blocks — :class:`Paragraph`, :class:`BulletList`, :class:`Table` (cells may
-carry a tone: a verdict's colour in HTML), :class:`Figure` — and the claims table
+carry a tone: a verdict's colour in HTML), :class:`Figure`, :class:`Links` (to files of the
+study folder) — and the claims table
 (:func:`claims_table`). :mod:`quadpayload.study.render` turns it into Markdown and HTML.
 
 Text may hold two inline marks, ```code``` and ``**strong**``; everything else is plain text.
@@ -91,19 +92,37 @@ def status_tone(text: str) -> str:
 
 @dataclass(frozen=True)
 class Figure:
-    """A PNG of the study folder (``path`` relative to it) with its caption; the PDF beside it
-    has the same name."""
+    """A PNG (or an animated GIF) of the study folder (``path`` relative to it) with its
+    caption; the PDF beside a PNG has the same name."""
 
     path: str
     caption: str
     kind: ClassVar[str] = "figure"
 
     @property
-    def pdf(self) -> str:
-        return str(PurePosixPath(self.path).with_suffix(".pdf"))
+    def pdf(self) -> str | None:
+        """The PDF of the same figure (None for an animation, which has none)."""
+        p = PurePosixPath(self.path)
+        return str(p.with_suffix(".pdf")) if p.suffix == ".png" else None
 
 
-Block = Paragraph | BulletList | Table | Figure
+@dataclass(frozen=True)
+class Links:
+    """Links to files of the study folder: (text, path relative to it) per item, after an
+    optional lead-in."""
+
+    items: tuple[tuple[str, str], ...]
+    lead: str = ""
+    kind: ClassVar[str] = "links"
+
+    def __post_init__(self):
+        object.__setattr__(self, "items", tuple((str(t), str(p)) for t, p in self.items))
+        for _, path in self.items:
+            if "://" in path or path.startswith(("/", "\\")) or ".." in PurePosixPath(path).parts:
+                raise ValueError(f"{path!r}: a link goes to a file inside the study folder")
+
+
+Block = Paragraph | BulletList | Table | Figure | Links
 
 
 @dataclass

@@ -29,6 +29,7 @@ class RunRecord:
     metrics: dict[str, Any] = field(default_factory=dict)
     scenario_yaml: str = ""
     figures: list[str] = field(default_factory=list)   # paths relative to the study folder
+    views: list[str] = field(default_factory=list)     # the viewer (.html), the animation (.gif)
     extras: dict[str, Any] = field(default_factory=dict)
 
     @property

@@ -1,6 +1,7 @@
 """A :class:`~quadpayload.study.document.Document` as Markdown and as one self-contained HTML
 page, through the Jinja2 templates of ``study/templates`` (HTML autoescaped; figures embedded
-as base64 ``data:`` URIs, the style inline, nothing referenced outside the page), and the
+as base64 ``data:`` URIs, the style inline, nothing loaded from outside the page; links go to
+files of the study folder: a figure's PDF, a run's viewer), and the
 marked blocks of a text file (README, docs) that a generator owns.
 
 Templates: ``report.md.j2`` / ``report.html.j2`` (a document), ``blocks.md.j2`` /
@@ -62,20 +63,27 @@ def markdown_blocks(blocks: Sequence[Block]) -> str:
     return _one_newline(environment().get_template("fragment.md.j2").render(blocks=blocks))
 
 
+IMAGE_TYPES = {".png": "image/png", ".gif": "image/gif"}
+
+
 def data_uri(path: Path) -> str | None:
-    """A PNG file as a ``data:`` URI (None when it cannot be read)."""
+    """A PNG or GIF file as a ``data:`` URI (None when it cannot be read)."""
     try:
         data = base64.b64encode(path.read_bytes()).decode("ascii")
     except OSError:
         return None
-    return f"data:image/png;base64,{data}"
+    return f"data:{IMAGE_TYPES.get(path.suffix.lower(), 'image/png')};base64,{data}"
 
 
 def html(doc: Document, base_dir: str | Path, title: str) -> str:
-    """The document as one self-contained page; the figures are read from ``base_dir``."""
-    images = {f.path: data_uri(Path(base_dir) / f.path) for f in doc.figures()}
+    """The document as one self-contained page; the figures are read from ``base_dir``, and a
+    figure links its PDF where that file is there."""
+    base = Path(base_dir)
+    images = {f.path: data_uri(base / f.path) for f in doc.figures()}
+    pdfs = {f.path: f.pdf if f.pdf and (base / f.pdf).is_file() else None
+            for f in doc.figures()}
     page = environment().get_template("report.html.j2").render(doc=doc, images=images,
-                                                               title=title)
+                                                               pdfs=pdfs, title=title)
     return _one_newline(page)
 
 

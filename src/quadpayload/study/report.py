@@ -23,6 +23,7 @@ from quadpayload.study.document import (
     BulletList,
     Document,
     Figure,
+    Links,
     Paragraph,
     Section,
     Table,
@@ -292,6 +293,24 @@ FIGURE_CAPTIONS = {
 }
 
 
+def _views(records: list[RunRecord]) -> list[Section]:
+    """The animations (GIFs) and a link to every run's interactive viewer."""
+    gifs = [(r, p) for r in records for p in r.views if p.endswith(".gif")]
+    pages = [(r, p) for r in records for p in r.views if p.endswith(".html")]
+    if not gifs and not pages:
+        return []
+    blocks: list = [Figure(p, f"{r.run_id}: the formation in the frame that follows the leader, "
+                              f"top and side views; cables coloured by tension, dashed while "
+                              f"slack (`quadpayload animate DIR/{r.run_id} --out formation.mp4` "
+                              f"draws the whole run)") for r, p in gifs]
+    if pages:
+        blocks.append(Links(tuple((f"{r.run_id}: 3D viewer", p) for r, p in pages),
+                            lead="Each run's interactive viewer (one self-contained page: "
+                                 "the 3D scene with a time slider and a play button, the "
+                                 "errors and thrusts linked to it):"))
+    return [Section("Animation and interactive views", blocks)]
+
+
 def _figures(records: list[RunRecord], meta: dict[str, Any]) -> Section:
     section = Section("Figures")
     for group, paths in meta.get("comparison_figures", {}).items():
@@ -319,7 +338,8 @@ def _stem(path: str) -> str:
 def build_report(records: list[RunRecord], meta: dict[str, Any],
                  claims: Sequence[ClaimResult] | None = None) -> Document:
     """The report: setup, resolutions, claims, summary, safety, identifiability, paper-literal
-    variants (when run), figures. ``claims`` default: evaluated from ``records``."""
+    variants (when run), field conditions (when run), animation and viewers, figures.
+    ``claims`` default: evaluated from ``records``."""
     by_id = {r.run_id: r for r in records}
     if claims is None:
         claims = evaluate_claims(by_id)
@@ -330,7 +350,7 @@ def build_report(records: list[RunRecord], meta: dict[str, Any],
                       "paper's values are quoted from its text.")
     sections = [_setup(records, meta), _resolutions(), _claims(claims), _summary(records),
                 *_safety(records), *_identifiability(records), *_literal(records, by_id),
-                *_field(records),
+                *_field(records), *_views(records),
                 _figures(records, meta)]
     return Document(TITLE, [intro], sections)
 

@@ -21,6 +21,8 @@ in :mod:`quadpayload.study.report`.
 Output folder::
 
     DIR/<run>/result.nc, metrics.json     every run (Result.save; atomic)
+    DIR/<run>/view.html                   its interactive viewer (viz.viewer)
+    DIR/figures/cable-nsmc_animation.gif  a short animation of the cable-plant NSMC run
     DIR/figures/<run>_<figure>.png|.pdf   per-run figures (viz.run_figures.RUN_FIGURES)
     DIR/figures/compare-<group>_<q>.png|.pdf  the group's runs overlaid per quantity
     DIR/summary.csv                       one row per run (summary.SUMMARY_COLUMNS)
@@ -106,6 +108,7 @@ class RunSpec:
     purpose: str = ""
     resolution: str | None = None
     figures: tuple[str, ...] | None = None    # None: every figure that applies
+    animation: bool = False                   # a short GIF for the report (tasks._views)
 
 
 def study_runs(*, cable: bool = True, literal: bool = False,
@@ -118,7 +121,7 @@ def study_runs(*, cable: bool = True, literal: bool = False,
     if cable:
         for key, label in CONTROLLER_LABELS.items():
             runs.append(RunSpec(f"cable-{key}", f"cable-{key}", {}, "cable", label,
-                                f"{label} on the cable plant P2"))
+                                f"{label} on the cable plant P2", animation=key == "nsmc"))
     for key, label in CONTROLLER_LABELS.items():
         runs.append(RunSpec(f"chatter-{key}", f"paper-{key}", dict(CHATTER_OVERRIDES), "chatter",
                             label, f"chattering study: {label}, 100 Hz zero-order hold, "
@@ -278,8 +281,9 @@ def reproduce(out: str | Path, *, cable: bool = True, literal: bool = False,
             bar.note("compiling the kernels (cold: ~30-60 s)")
             timings["warm_up"] = warm_up(scenarios[order[0].run_id])
             import matplotlib.figure  # noqa: F401  (imported once, inherited by the workers)
+            import plotly.io  # noqa: F401  (the viewers')
 
-            from quadpayload.viz import compare, run_figures  # noqa: F401
+            from quadpayload.viz import animate, compare, run_figures, viewer  # noqa: F401
 
             ctx = multiprocessing.get_context("fork") if sys.platform.startswith("linux") \
                 else None
@@ -331,7 +335,8 @@ def reproduce(out: str | Path, *, cable: bool = True, literal: bool = False,
             message=raw.get("message", ""), status_time_s=raw.get("status_time_s", float("nan")),
             t_end_s=raw.get("t_end_s", 0.0), wall_time_s=raw.get("wall_time_s", float("nan")),
             metrics=raw.get("metrics", {}), scenario_yaml=scenario_yaml(scenarios[s.run_id]),
-            figures=raw.get("figures", []), extras=raw.get("extras", {})))
+            figures=raw.get("figures", []), views=raw.get("views", []),
+            extras=raw.get("extras", {})))
     comparison = {GROUP_TITLES.get(g, g): sorted(v, key=_figure_order) for g, v in
                   comparison.items()}
     files = write_report(out, records, {

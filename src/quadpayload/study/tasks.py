@@ -1,5 +1,6 @@
 """The study's tasks, each run in a worker process (or inline with one job): simulate one run,
-save it and draw its figures (:func:`run_task`); draw one comparison figure of a group
+save it, draw its figures and write its viewer (and, for the runs that have one, a short GIF)
+(:func:`run_task`); draw one comparison figure of a group
 (:func:`compare_task`); compile the kernels once before the pool forks (:func:`warm_up`).
 A task returns plain data (it crosses the process boundary) and never raises for a failed run
 or figure: the failure is in what it returns."""
@@ -67,8 +68,37 @@ def _draw(ds, fig_dir: Path, prefix: str, names: Sequence[str] | None,
     return written, problems
 
 
+VIEWER = "view.html"
+# the report's animation: the first seconds, where the formation forms, small and slow-paced
+REPORT_ANIMATION: dict[str, Any] = {"start": 0.0, "end": 15.0, "speed": 1.5, "fps": 8.0,
+                                    "width": 640}
+VIEWER_FRAMES = 120
+
+
+def _views(ds, out: Path, spec: RunSpec) -> tuple[list[str], list[str]]:
+    """The run's viewer ``<run>/view.html`` and, when ``spec.animation``, the GIF
+    ``figures/<run>_animation.gif``; one that fails is reported, not fatal."""
+    from quadpayload.viz.animate import write_animation
+    from quadpayload.viz.viewer import write_view
+
+    written, problems = [], []
+    jobs = [(f"{spec.run_id}/{VIEWER}",
+             lambda path: write_view(ds, path, max_frames=VIEWER_FRAMES))]
+    if spec.animation:
+        jobs.append((f"figures/{spec.run_id}_animation.gif",
+                     lambda path: write_animation(ds, path, **REPORT_ANIMATION)))
+    for rel, write in jobs:
+        try:
+            write(out / rel)
+            written.append(rel)
+        except Exception as exc:  # a broken view must not lose the run
+            problems.append(f"{rel}: {type(exc).__name__}: {exc}")
+    return written, problems
+
+
 def run_task(spec: RunSpec, scenario, out_dir: str, formats: Sequence[str]) -> dict[str, Any]:
-    """Simulate one run, save ``result.nc`` + ``metrics.json``, draw its figures."""
+    """Simulate one run, save ``result.nc`` + ``metrics.json``, draw its figures, write its
+    viewer (:func:`_views`)."""
     from quadpayload.sim.simulation import simulate
 
     out = Path(out_dir)
@@ -77,6 +107,8 @@ def run_task(spec: RunSpec, scenario, out_dir: str, formats: Sequence[str]) -> d
     try:
         result = simulate(scenario)
         ds = result.to_dataset()
+        # a viewer of an earlier run must not stand beside this run's result
+        (out / spec.run_id / VIEWER).unlink(missing_ok=True)
         result.save(out / spec.run_id)
         metrics = json.loads((out / spec.run_id / "metrics.json").read_text())
         record.update(status=ds.attrs["status"], message=ds.attrs["status_message"],
@@ -91,8 +123,12 @@ def run_task(spec: RunSpec, scenario, out_dir: str, formats: Sequence[str]) -> d
     t1 = time.perf_counter()
     record["figures"], record["problems"] = _draw(ds, out / "figures", spec.run_id,
                                                   spec.figures, formats)
-    record["timing_s"] = {"simulate_save": t1 - t0, "figures": time.perf_counter() - t1,
-                          "pid": os.getpid(), "end": time.time()}
+    t2 = time.perf_counter()
+    record["views"], problems = _views(ds, out, spec)
+    record["problems"] += problems
+    record["timing_s"] = {"simulate_save": t1 - t0, "figures": t2 - t1,
+                          "views": time.perf_counter() - t2, "pid": os.getpid(),
+                          "end": time.time()}
     return record
 
 
