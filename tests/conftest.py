@@ -26,6 +26,14 @@ def cable_nsmc_folder(tmp_path_factory):
     return out
 
 
+@pytest.fixture(scope="session")
+def paper_nsmc_folder(tmp_path_factory):
+    """A saved 1 s NSMC run on the paper's plant P1: no payload state, no cables."""
+    out = tmp_path_factory.mktemp("run") / "paper-nsmc"
+    simulate(load_scenario("paper-nsmc", {"sim.t_final": 1.0})).save(out)
+    return out
+
+
 @pytest.fixture
 def run_cli(capsys):
     """``run_cli(*argv)``: ``quadpayload argv...`` in-process; returns (exit code, stdout,

@@ -6,9 +6,9 @@ from html.parser import HTMLParser
 
 
 class _Page(HTMLParser):
-    """Every element's id, the table of contents' links, the images' sources, every other
-    attribute that can reference something (href, src, srcset, ...), the figures and the
-    elements seen."""
+    """Every element's id, the table of contents' links, the images' sources, the links to
+    files (``<a href>`` that is not an anchor), every other attribute that can reference
+    something (href, src, srcset, ...), the figures and the elements seen."""
 
     def __init__(self):
         super().__init__()
@@ -16,6 +16,7 @@ class _Page(HTMLParser):
         self.toc: list[str] = []
         self.images: list[str] = []
         self.references: list[str] = []
+        self.files: list[str] = []
         self.tags: set[str] = set()
         self.figures = 0
         self.in_toc = False
@@ -38,7 +39,9 @@ class _Page(HTMLParser):
         if tag == "style":
             self._in_style = True
         for key in ("href", "src", "srcset", "action", "data", "poster", "background"):
-            if key in attrs and not (tag == "img" and key == "src"):
+            if tag == "a" and key == "href" and not attrs.get(key, "#").startswith("#"):
+                self.files.append(attrs[key])
+            elif key in attrs and not (tag == "img" and key == "src"):
                 self.references.append(attrs[key])
         if "style" in attrs:
             self.style += attrs["style"]
@@ -56,8 +59,9 @@ class _Page(HTMLParser):
 
 def check_self_contained(page: str) -> _Page:
     """Parse a report page: every table-of-contents link ``#x`` resolves to an element with
-    ``id="x"``, ids are unique, every figure is an embedded ``data:`` image, nothing
-    references an external URL or file."""
+    ``id="x"``, ids are unique, every figure is an embedded ``data:`` image (PNG or GIF),
+    nothing loads from outside the page, and the links to files (a figure's PDF, a run's
+    viewer) are relative paths inside the page's folder."""
     parsed = _Page()
     parsed.feed(page)
     parsed.close()
@@ -66,8 +70,12 @@ def check_self_contained(page: str) -> _Page:
     for link in parsed.toc:
         assert link.startswith("#") and link[1:] in parsed.ids, link
     assert parsed.figures == len(parsed.images)
-    assert all(src.startswith("data:image/png;base64,") for src in parsed.images)
+    assert all(src.startswith(("data:image/png;base64,", "data:image/gif;base64,"))
+               for src in parsed.images)
     assert all(ref.startswith("#") for ref in parsed.references), parsed.references
+    for link in parsed.files:
+        assert ":" not in link and not link.startswith("/") and ".." not in link.split("/"), \
+            link
     assert "url(" not in parsed.style and "@import" not in parsed.style
     assert not parsed.tags & {"link", "script", "iframe", "object", "embed", "base"}
     return parsed

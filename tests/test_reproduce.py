@@ -25,6 +25,7 @@ import xarray as xr
 from html_checks import check_self_contained
 
 from quadpayload import cli
+from quadpayload.sim.store import load_result
 from quadpayload.study.claims import evaluate_claims, judge_stored_claims
 from quadpayload.study.records import RunRecord
 from quadpayload.study.reproduce import CHATTER_OVERRIDES, LITERAL_VARIANTS, study_runs
@@ -140,6 +141,19 @@ def test_every_run_writes_result_and_metrics(study):
             assert metrics["min_quad_payload_distance_m"] > 0.0
         if run != DIVERGING:
             assert metrics["t_end_s"] == pytest.approx(T_FINAL)
+        # the viewer beside the result leaves the folder whole (its manifest still matches)
+        assert (out / run / "view.html").stat().st_size > 1_000_000   # plotly.js inside
+        load_result(out / run)
+
+
+def test_the_report_animation_is_a_short_gif_of_cable_nsmc(study):
+    from PIL import Image
+
+    out, _, _ = study
+    assert [p.name for p in (out / "figures").glob("*.gif")] == ["cable-nsmc_animation.gif"]
+    with Image.open(out / "figures" / "cable-nsmc_animation.gif") as gif:
+        # REPORT_ANIMATION: a frame every 1.5 / 8 s of the 1.5 s run: t = 0, 0.1875, ..., 1.5
+        assert (gif.n_frames, gif.size) == (9, (640, 360))
 
 
 def test_figures_png_and_pdf(study):
@@ -235,11 +249,14 @@ def test_html_is_self_contained(study):
     assert "http://" not in page and "https://" not in page
     assert 'src="file' not in page and "<link" not in page and "<script" not in page
     srcs = re.findall(r'src="([^"]*)"', page)
-    assert srcs and all(s.startswith("data:image/png;base64,") for s in srcs)
-    for s in srcs[:3]:
+    pngs = [s for s in srcs if s.startswith("data:image/png;base64,")]
+    gifs = [s for s in srcs if s.startswith("data:image/gif;base64,")]
+    assert pngs and len(gifs) == 1 and len(pngs) + len(gifs) == len(srcs)  # cable-nsmc's GIF
+    for s in pngs[:3]:
         assert base64.b64decode(s.split(",", 1)[1])[:8] == b"\x89PNG\r\n\x1a\n"
+    assert base64.b64decode(gifs[0].split(",", 1)[1])[:6] == b"GIF89a"
     md = (out / "report.md").read_text()
-    linked = re.findall(r"!\[[^\]]*\]\(([^)]+\.png)\)", md)
+    linked = re.findall(r"!\[[^\]]*\]\(([^)]+\.(?:png|gif))\)", md)
     assert len(linked) == len(srcs)
     for rel in linked:
         assert (out / rel).is_file()
@@ -259,7 +276,12 @@ def test_html_links_resolve_and_figures_are_embedded(study):
     assert len(parsed.toc) == len(headings)
     assert {"setup", "claims-of-the-paper", "paper-literal-variants", "figures",
             "claim-u4-peaks"} <= set(parsed.ids)
-    assert len(parsed.images) == len(list((out / "figures").glob("*.png")))
+    assert len(parsed.images) == len(list((out / "figures").glob("*.png"))) + 1   # the GIF
+    # every figure links its PDF, every run its viewer, and each link names a file there
+    assert {f"{run}/view.html" for run in RUNS} <= set(parsed.files)
+    assert sum(link.endswith(".pdf") for link in parsed.files) == len(parsed.images) - 1
+    for link in parsed.files:
+        assert (out / link).is_file(), link
 
 
 def test_claims_json_gives_the_report_s_verdicts_again(study):
