@@ -152,8 +152,8 @@ def test_the_report_animation_is_a_short_gif_of_cable_nsmc(study):
     out, _, _ = study
     assert [p.name for p in (out / "figures").glob("*.gif")] == ["cable-nsmc_animation.gif"]
     with Image.open(out / "figures" / "cable-nsmc_animation.gif") as gif:
-        # REPORT_ANIMATION: a frame every 1.5 / 8 s of the 1.5 s run: t = 0, 0.1875, ..., 1.5
-        assert (gif.n_frames, gif.size) == (9, (640, 360))
+        # REPORT_ANIMATION: a frame every 2 / 8 s of the 1.5 s run: t = 0, 0.25, ..., 1.5
+        assert (gif.n_frames, gif.size) == (7, (640, 360))
 
 
 def test_figures_png_and_pdf(study):

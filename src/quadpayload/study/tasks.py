@@ -70,7 +70,7 @@ def _draw(ds, fig_dir: Path, prefix: str, names: Sequence[str] | None,
 
 VIEWER = "view.html"
 # the report's animation: the first seconds, where the formation forms, small and slow-paced
-REPORT_ANIMATION: dict[str, Any] = {"start": 0.0, "end": 15.0, "speed": 1.5, "fps": 8.0,
+REPORT_ANIMATION: dict[str, Any] = {"start": 0.0, "end": 12.0, "speed": 2.0, "fps": 8.0,
                                     "width": 640}
 VIEWER_FRAMES = 120
 

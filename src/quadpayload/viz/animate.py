@@ -85,8 +85,11 @@ class _Drawing:
             right = 0.86 if self.cables else 0.97
             top_ax = fig.add_axes((0.07, 0.12, 0.42, 0.7))
             side_ax = fig.add_axes((0.56, 0.12, right - 0.59, 0.7))
-            lo, hi = view_box([s.quads[idx], s.desired[idx],
-                               None if s.payload is None else s.payload[idx]])
+            # the box holds every drawn point: the shown samples and the paths behind them
+            shown = slice(int(np.searchsorted(s.time, s.time[idx[0]] - TRAIL_S)),
+                          int(idx[-1]) + 1)
+            lo, hi = view_box([s.quads[shown], s.desired[shown],
+                               None if s.payload is None else s.payload[shown]])
             for ax, (a, b), names in ((top_ax, (0, 1), ("x", "y")), (side_ax, (0, 2),
                                                                      ("x", "z"))):
                 ax.set_xlim(lo[a], hi[a])

@@ -142,7 +142,7 @@ def view_figure(ds, *, max_frames: int = MAX_FRAMES) -> dict:
                                "scene": "scene"})]
         for k, cable in enumerate(first[4:4 + (s.n if s.tension is not None else 0)]):
             moving.append(traces.add({"type": "scatter3d", "mode": "lines", **cable,
-                                      "name": "cables (colour: tension; dashed: slack)",
+                                      "name": "cables",
                                       "showlegend": k == 0, "legendgroup": "cables",
                                       "hoverinfo": "text", "scene": "scene"}))
         if s.tension is not None:   # the colour scale of the cables, on a trace of no point
@@ -151,7 +151,8 @@ def view_figure(ds, *, max_frames: int = MAX_FRAMES) -> dict:
                         "scene": "scene",
                         "marker": {"color": [0.0], "cmin": 0.0, "cmax": top,
                                    "colorscale": _colorscale(cmap), "showscale": True,
-                                   "colorbar": {"title": {"text": "tension [N]"},
+                                   "colorbar": {"title": {"text": "cable<br>tension [N]<br>"
+                                                                  "(dashed:<br>slack)"},
                                                 "x": 0.575, "y": 0.55, "len": 0.6,
                                                 "thickness": 12}}})
     for row, values in ((1, s.error), (2, s.u[:, :, 0])):
@@ -181,7 +182,8 @@ def _layout(s: Scene, frames: list[dict], lo: np.ndarray, hi: np.ndarray) -> dic
     return {
         "title": {"text": title, "x": 0.01, "font": {"size": 15}},
         "height": 720, "margin": {"l": 10, "r": 20, "t": 60, "b": 10},
-        "legend": {"orientation": "h", "x": 0.0, "y": 1.0, "yanchor": "bottom"},
+        "legend": {"orientation": "h", "x": 0.0, "y": 1.0, "yanchor": "bottom",
+                   "font": {"size": 11}},
         "scene": {"domain": {"x": [0.0, 0.56], "y": [0.06, 1.0]}, "aspectmode": "data",
                   "xaxis": {**axis, "title": {"text": "x [m]"}, "range": [lo[0], hi[0]]},
                   "yaxis": {**axis, "title": {"text": "y [m]"}, "range": [lo[1], hi[1]]},
@@ -211,7 +213,10 @@ def _layout(s: Scene, frames: list[dict], lo: np.ndarray, hi: np.ndarray) -> dic
                                    "transition": {"duration": 0}}]}]}],
         "sliders": [{"active": 0, "x": 0.12, "y": 0.0, "len": 0.86, "xanchor": "left",
                      "yanchor": "top", "pad": {"t": 20},
-                     "currentvalue": {"prefix": "t = ", "suffix": " s"},
+                     "currentvalue": {"prefix": "t = ", "suffix": " s",
+                                      "font": {"color": "#222222", "size": 13}},
+                     # a label per step would overlap: the current value says the time
+                     "font": {"color": "rgba(0,0,0,0)"}, "ticklen": 3, "minorticklen": 0,
                      "steps": steps}],
     }
 
