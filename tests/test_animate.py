@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from quadpayload.sim.store import load_result
-from quadpayload.viz.animate import key_numbers, write_animation
+from quadpayload.viz.animate import FIGURE_SIZE, frame_figure, key_numbers, write_animation
 from quadpayload.viz.scene import frame_indices, min_quad_distance, run_scene
 
 # --speed 1 --fps 10 over the 1 s run: a frame every 0.1 s, t = 0, 0.1, ..., 1.0
@@ -100,3 +100,16 @@ def test_key_numbers_of_a_hand_made_instant(cable_nsmc_folder):
     assert f"t = {s.time[i]:6.2f} s" in text
     assert f"max tension {np.max(s.tension[i]):5.2f} N" in text
     assert f"slack {int(s.slack[i].sum())}/3" in text
+
+
+def test_every_label_of_a_frame_is_inside_it(cable_nsmc_folder):
+    fig = frame_figure(load_result(cable_nsmc_folder), 0.5, width=480)
+    fig.canvas.draw()
+    box = fig.get_tightbbox(fig.canvas.get_renderer())     # inches, every artist's text too
+    assert box.x0 >= 0.0 and box.y0 >= 0.0
+    assert box.x1 <= FIGURE_SIZE[0] and box.y1 <= FIGURE_SIZE[1]
+    texts = [t.get_text() for t in fig.texts]
+    assert any(t.startswith("t =   0.50 s") for t in texts)
+    labels = {ax.get_xlabel() for ax in fig.axes} | {ax.get_ylabel() for ax in fig.axes}
+    assert {"x − leader's desired x [m]", "y − leader's desired y [m]",
+            "z − leader's desired z [m]", "cable tension [N]"} <= labels

@@ -179,6 +179,20 @@ class _Drawing:
         return np.asarray(canvas.buffer_rgba())[:, :, :3].copy()
 
 
+def frame_figure(ds, at: float, *, width: int = 960):
+    """The frame of the run ``ds`` nearest to time ``at`` (s) as a matplotlib figure, with
+    the recent paths and the axes of a one-frame window (for a still, or to check a layout)."""
+    scene = run_scene(ds)
+    idx = frame_indices(scene.time, start=at, end=at, step=1.0)
+    if idx.size == 0:
+        raise ValueError(f"no logged sample at {at:g} s")
+    drawing = _Drawing(scene, idx, width, int(round(width * 9 / 16)) // 2 * 2)
+    drawing._update(int(idx[0]))
+    for artist in drawing.moving:
+        artist.set_animated(False)
+    return drawing.fig
+
+
 def key_numbers(scene: Scene, i: int) -> str:
     """The line of numbers shown with frame ``i``: time, smallest quad-quad distance, largest
     tension and slack cables (with a payload), largest position error."""
