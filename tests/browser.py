@@ -89,7 +89,7 @@ class Page:
                 raise TimeoutError(f"{expression!r} not true in {timeout} s")
             time.sleep(0.1)
 
-    def drag(self, start: tuple[float, float], end: tuple[float, float], steps: int = 8) -> None:
+    def drag(self, start: tuple[float, float], end: tuple[float, float], steps: int = 4) -> None:
         """Press the left button at ``start``, move to ``end`` in ``steps``, release."""
         def mouse(kind: str, x: float, y: float, buttons: int) -> None:
             self.call("Input.dispatchMouseEvent", type=kind, x=x, y=y, button="left",
