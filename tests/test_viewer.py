@@ -48,6 +48,12 @@ def test_frames_hold_the_scene_in_the_leader_frame(cable):
     assert [c["line"]["dash"] == "dash" for c in cables] == slack.tolist()
 
 
+def test_frames_of_a_finely_logged_run_have_distinct_names(cable):
+    fine = cable.isel(time=slice(0, 6)).assign_coords(time=np.arange(6) * 0.001)
+    names = [f["name"] for f in view_figure(fine)["frames"]]
+    assert names == ["0.0000", "0.0010", "0.0020", "0.0030", "0.0040", "0.0050"]
+
+
 def test_the_page_is_self_contained(cable, tmp_path, run_cli, cable_nsmc_folder):
     out = tmp_path / "view.html"
     code, stdout, err = run_cli("view", str(cable_nsmc_folder), "--out", str(out),

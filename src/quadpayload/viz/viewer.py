@@ -165,7 +165,9 @@ def view_figure(ds, *, max_frames: int = MAX_FRAMES) -> dict:
                                   "xaxis": "x" if row == 1 else "x2",
                                   "yaxis": "y" if row == 1 else "y2"}))
 
-    frames = [{"name": f"{s.time[i]:.2f}", "data": _moving(s, int(i), top, cmap),
+    # frame names are the slider's labels: enough decimals to tell every frame apart
+    digits = max(2, int(np.ceil(-np.log10(step))) + 1) if step < 0.01 else 2
+    frames = [{"name": f"{s.time[i]:.{digits}f}", "data": _moving(s, int(i), top, cmap),
                "traces": moving} for i in idx]
     return {"data": traces.data, "layout": _layout(s, frames, lo, hi), "frames": frames}
 
