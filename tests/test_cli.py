@@ -21,7 +21,8 @@ from quadpayload.config.keys import scenario_keys, sections
 from quadpayload.config.scenario import load_scenario
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
-COMMANDS = ("run", "scenarios", "show", "reproduce", "plot", "export", "sweep", "keys")
+COMMANDS = ("run", "scenarios", "show", "reproduce", "plot", "export", "sweep", "keys",
+            "animate", "view")
 
 SHIPPED = ["cable-geometric", "cable-nsmc", "cable-nsmc-tilt", "cable-pid", "cable-smc-known",
            "cable-smc-unknown", "cable-smc-unknown-integral", "field-nsmc", "field-smc-known",
