@@ -11,6 +11,7 @@ run list, the report calls :func:`beyond_sections`. The comparison table is also
 from __future__ import annotations
 
 import csv
+import dataclasses
 import io
 from collections.abc import Mapping, Sequence
 from typing import Any
@@ -19,6 +20,9 @@ from quadpayload.study.document import Paragraph, Section, claims_table, status_
 from quadpayload.study.records import RunRecord
 from quadpayload.study.summary import fmt
 from quadpayload.study.verdicts import (
+    DIFFERS,
+    PARTLY,
+    REPRODUCED,
     Claim,
     ClaimResult,
     Each,
@@ -221,9 +225,17 @@ CLAIM_HEADINGS = {"claim": "claim (beyond the paper)", "paper": "target", "ours"
                   "verdict": "verdict", "reason": "reason"}
 
 
+# a claim of this section states a target: its verdict says whether the target is met
+TARGET_VERDICTS = {REPRODUCED: "met", PARTLY: "partly met", DIFFERS: "not met"}
+
+
 def evaluate_beyond(records: Mapping[str, RunRecord]) -> list[ClaimResult]:
     """The claims of this section from the runs (missing runs: "not evaluated")."""
-    return [judge(c, measure(c, records)) for c in BEYOND_CLAIMS]
+    out = []
+    for c in BEYOND_CLAIMS:
+        r = judge(c, measure(c, records))
+        out.append(dataclasses.replace(r, verdict=TARGET_VERDICTS.get(r.verdict, r.verdict)))
+    return out
 
 
 # --- the comparison of every controller ---------------------------------------------------------

@@ -75,12 +75,13 @@ def toned_table(header: Sequence[str], rows: Sequence[Sequence[str]],
 
 def verdict_tone(text: str) -> str:
     """The tone of a verdict ("reproduced", "partly reproduced", "differs", "as expected", a
-    status, ...)."""
-    if text.startswith(("reproduced", "as expected")):
+    target "met", "partly met", "not met", a status, ...)."""
+    if text.startswith(("reproduced", "as expected", "met")):
         return GOOD
     if text.startswith("partly"):
         return PARTLY
-    if text.startswith(("differs", "diverged", "does not")) or "diverged" in text[:12]:
+    if (text.startswith(("differs", "diverged", "does not", "not met"))
+            or "diverged" in text[:12]):
         return BAD
     return ""
 

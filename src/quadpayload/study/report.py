@@ -53,8 +53,10 @@ def _key(s, kind: str, key: str):
 
 
 def _setup(records: list[RunRecord], meta: dict[str, Any]) -> Section:
+    # the setup is that of the paper's surfaces: a run of a surface controller describes it
     ref = next((r for r in records if r.run_id == "paper-smc-known" and r.scenario_yaml), None)
-    ref = ref or next((r for r in records if r.scenario_yaml), None)
+    ref = ref or next((r for r in records if r.scenario_yaml
+                       and hasattr(r.scenario.controller, "pairing")), None)
     if ref is None:
         return Section("Setup", [Paragraph("No run produced a scenario.")])
     s = ref.scenario

@@ -34,13 +34,15 @@ def _error_growth(ds) -> float | None:
 def extras(ds) -> dict[str, Any]:
     """What the claims and the report read from a run beyond ``metrics.json``: s4(0) per quad,
     the RMS of the lumped-term error and of the true lumped term per surface (worst quad; the
-    run and after 20 s), the error growth (:func:`_error_growth`)."""
+    run and after 20 s), the error growth (:func:`_error_growth`). The surface quantities exist
+    only for the controllers built on the sliding surfaces of eq. 13."""
     out: dict[str, Any] = {}
-    if ds.sizes["time"]:
+    surfaces = "s" in ds and "lumped_model" in ds
+    if ds.sizes["time"] and surfaces:
         out["s4_0"] = [float(v) for v in ds["s"].values[0, :, 3]]
     t = ds["time"].values
     for key, mask in (("", np.ones(t.shape, dtype=bool)), ("_after_20s", t >= 20.0)):
-        if mask.sum() > 1:
+        if surfaces and mask.sum() > 1:
             err = ds["lumped_model"].values[mask] - ds["lumped_true"].values[mask]
             true = ds["lumped_true"].values[mask]
             out[f"lumped_rms_error{key}"] = [float(v) for v in np.sqrt((err**2).mean(0)).max(0)]
