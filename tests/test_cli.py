@@ -18,16 +18,12 @@ import yaml
 from quadpayload.cli import app as cli
 from quadpayload.cli import arguments
 from quadpayload.config.keys import scenario_keys, sections
-from quadpayload.config.scenario import load_scenario
+from quadpayload.config.scenario import load_scenario, shipped_ids
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
 COMMANDS = ("run", "scenarios", "show", "reproduce", "plot", "export", "sweep", "keys",
             "animate", "view")
 
-SHIPPED = ["cable-geometric", "cable-nsmc", "cable-nsmc-tilt", "cable-pid", "cable-smc-known",
-           "cable-smc-unknown", "cable-smc-unknown-integral", "field-nsmc", "field-smc-known",
-           "field-smc-unknown", "paper-nsmc", "paper-smc-known", "paper-smc-unknown",
-           "paper-smc-unknown-st"]
 AXES = {"x", "y", "z"}
 INPUTS = {"u1", "u2", "u3", "u4"}
 
@@ -36,10 +32,10 @@ def test_scenarios_lists_the_shipped_ids(run_cli):
     code, out, err = run_cli("scenarios")
     assert code == 0 and err == ""
     lines = out.splitlines()
-    assert [line.split()[0] for line in lines] == SHIPPED
+    assert [line.split()[0] for line in lines] == shipped_ids()
     # descriptions start in one column
     starts = {line.index(load_scenario(sid).description)
-              for line, sid in zip(lines, SHIPPED, strict=True)}
+              for line, sid in zip(lines, shipped_ids(), strict=True)}
     assert len(starts) == 1
 
 
@@ -47,7 +43,7 @@ def test_python_m_quadpayload_scenarios():
     proc = subprocess.run([sys.executable, "-m", "quadpayload", "scenarios"],
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
-    for sid in SHIPPED:
+    for sid in shipped_ids():
         assert sid in proc.stdout
 
 

@@ -24,6 +24,7 @@ def test_every_registered_controller_conforms(kind):
     ("nsmc", {"controller.tracking": "tilt", "controller.network.mode": "residual",
               "controller.network.basis": "rbf", "controller.surface": "integral",
               "controller.lambda": 0.5}),
+    ("geometric", {"controller.payload_integral": True}),
 ])
 def test_the_paper_controllers_conform_with_their_extensions(kind, overrides):
     # the extensions add controller states (filters, integrals, twisting states)

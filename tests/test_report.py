@@ -291,3 +291,21 @@ def test_replace_block():
     assert render.replace_block(text, "x", "new") == "a\n<!-- x:start -->\nnew\n<!-- x:end -->\nb\n"
     with pytest.raises(ValueError, match="markers"):
         render.replace_block("a\n", "x", "new")
+
+
+def _tilt_record(run_id: str, ex: float) -> RunRecord:
+    quad = {"steady_error_m": {"x": ex, "y": 0.0, "z": 0.0}}
+    return RunRecord(run_id=run_id, group="beyond", label=run_id, source=run_id, overrides={},
+                     status="completed", metrics={"quads": [quad, quad]})
+
+
+def test_a_target_beyond_the_paper_is_met_or_not_met():
+    from quadpayload.study.beyond import TILT_P1, evaluate_beyond
+
+    records = {r: _tilt_record(r, 0.004) for r in TILT_P1}
+    row = evaluate_beyond(records)[0]
+    assert row.id == "tilt-p1" and row.verdict == "met"
+    records["tilt-nsmc"] = _tilt_record("tilt-nsmc", 0.02)   # above the 0.01 m target
+    row = evaluate_beyond(records)[0]
+    assert row.verdict == "not met" and "tilt-nsmc 0.0200 m" in row.ours
+    assert evaluate_beyond({})[0].verdict == "not evaluated"

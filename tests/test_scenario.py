@@ -18,9 +18,10 @@ from quadpayload.config.scenario import (
 )
 from quadpayload.config.schema import Scenario
 
-SHIPPED = ["cable-geometric", "cable-nsmc", "cable-pid", "cable-smc-known", "cable-smc-unknown",
-           "field-nsmc", "field-smc-known",
-           "field-smc-unknown", "paper-nsmc", "paper-smc-known", "paper-smc-unknown"]
+SHIPPED = ["cable-geometric", "cable-nsmc", "cable-nsmc-tilt", "cable-pid", "cable-smc-known",
+           "cable-smc-unknown", "cable-smc-unknown-integral", "field-nsmc", "field-smc-known",
+           "field-smc-unknown", "paper-nsmc", "paper-smc-known", "paper-smc-unknown",
+           "paper-smc-unknown-st"]
 
 # (overrides on paper-smc-known, substrings the message must contain)
 REFUSED = {
@@ -45,7 +46,8 @@ REFUSED = {
     "wrong type": ({"formation.n": "three"}, ["formation.n", "valid integer", "'three'"]),
     "fractional n": ({"formation.n": 2.5}, ["formation.n", "valid integer"]),
     "unknown choice": ({"controller.kind": "lqr"}, ["controller.kind", "'nsmc'", "'pid'"]),
-    "positions for another n": ({"formation.n": 4},
+    "positions for another n": ({"formation.n": 4,
+                                 "initial.quad_positions": [[0, 5, 0], [-3, 3.5, 0], [2, 2, 0]]},
                                 ["initial.quad_positions", "3 positions", "formation.n = 4"]),
     "too few positions": ({"initial.quad_positions": [[0, 0, 0], [1, 1, 0]]},
                           ["initial.quad_positions", "2 positions", "formation.n = 3"]),

@@ -81,6 +81,16 @@ FIELD_RUNS: tuple[tuple[str, str, dict[str, Any], str, str], ...] = (
      {**NSMC_TILT_KEYS, "controller.surface": "integral", "controller.lambda": 1.0},
      "NSMC residual, tilt, integral (lambda = 1)",
      "the hybrid NSMC with tilt and integral surfaces under field conditions"),
+    ("field-geometric", "field-nsmc",
+     {"controller.kind": "geometric", "reference.smooth_start": 5.0},
+     "geometric", "cooperative geometric control under field conditions, 5 s smooth start"),
+    ("field-geometric-integral", "field-nsmc",
+     {"controller.kind": "geometric", "reference.smooth_start": 5.0,
+      "controller.payload_integral": True},
+     "geometric, payload integral", "the geometric controller with an integral in its payload "
+                                    "loop under field conditions"),
+    ("field-pid", "field-nsmc", {"controller.kind": "pid", "reference.smooth_start": 5.0},
+     "cascaded PID", "the cascaded PID under field conditions, 5 s smooth start"),
 )
 
 TILT_P1 = ("tilt-smc-known", "tilt-smc-unknown", "tilt-nsmc")

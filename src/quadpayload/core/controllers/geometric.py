@@ -39,6 +39,7 @@ from quadpayload.core.controllers.attitude import (
     body_thrust,
     so3_attitude_error,
 )
+from quadpayload.core.controllers.tracking import rotor_command_saturated
 from quadpayload.core.formation import _min_jerk, payload_reference
 from quadpayload.core.numerics import kernel
 from quadpayload.core.reference import payload_geometry, payload_start
@@ -67,6 +68,10 @@ class GeometricConfig(ControllerSection):
         True, description="add each quad's drag K1..K3 at its desired velocity to its thrust")
     payload_drag_feedforward: bool = Field(
         True, description="add the payload's drag at its desired velocity to the net force")
+    payload_integral: bool = Field(
+        False, description="an integral of the payload's position error in the payload loop: "
+                           "k_x = 3 omega_x^2, k_v = 3 omega_x, k_i = omega_x^3 (a triple pole); "
+                           "it stops while a rotor command saturates (rotor actuators)")
     nominal: NominalParams = NominalParams()
 
     @classmethod
@@ -91,11 +96,13 @@ def check_payload_plant(model: str) -> None:
 # payload reference; payload_start (3,) [m]; q_start (N, 3): initial cable directions; qd (N, 3):
 # design cable directions (payload -> quad); qd_mean_z: mean of their z components; ml [kg],
 # g [m/s^2], length [m], kc: cable stiffness [N/m]; payload_drag [N s/m] (0: no feed-forward);
-# quad_drag: 1.0 / 0.0; kx, kv [1/s^2, 1/s]; kq, kw [1/s^2, 1/s]; kR, kOm [1/s^2, 1/s]
+# quad_drag: 1.0 / 0.0; kx, kv [1/s^2, 1/s]; kq, kw [1/s^2, 1/s]; kR, kOm [1/s^2, 1/s]; ki
+# [1/s^3] and integral: the payload loop's integral (3 controller states); anti_windup, f_max,
+# b_over_d: it stops while a quad's rotor command leaves [0, f_max] (tracking.py)
 GeometricParams = namedtuple("GeometricParams", [
     "quad", "n", "traj", "payload_offset", "drop", "smooth_start", "payload_start", "q_start",
     "qd", "qd_mean_z", "ml", "g", "length", "kc", "payload_drag", "quad_drag", "kx", "kv", "kq",
-    "kw", "kR", "kOm"])
+    "kw", "kR", "kOm", "ki", "integral", "anti_windup", "f_max", "b_over_d"])
 # pref: payload reference row; force: net cable force F (3,); mu (N, 3): the split;
 # direction_error (N,): angle between the cable and its desired direction [rad]
 GeometricWork = namedtuple("GeometricWork", ["pref", "force", "mu", "direction_error"])
@@ -170,6 +177,9 @@ def _control(p, t, meas, trig, ref, z, work, plant, plant_work, u, z_rate):
     for a in range(3):
         acc = (pref[L.R_ACC + a] + p.kx * (pref[L.R_POS + a] - xl[a])
                + p.kv * (pref[L.R_VEL + a] - vl[a]))
+        if p.integral:
+            acc += p.ki * z[a]
+            z_rate[a] = pref[L.R_POS + a] - xl[a]
         force[a] = p.ml * acc + p.payload_drag * pref[L.R_VEL + a]
     force[2] += p.ml * p.g
     # the payload's commanded acceleration, which every quad shares
@@ -235,6 +245,12 @@ def _control(p, t, meas, trig, ref, z, work, plant, plant_work, u, z_rate):
                    - p.kOm * (q[L.PSID] - ref[i, L.R_PSID]))
         u[i, 1], u[i, 2], u[i, 3] = attitude_inputs(q, cs, acc_phi, acc_theta, acc_psi, qp,
                                                     True)
+    if p.integral and p.anti_windup:
+        for i in range(n):
+            if rotor_command_saturated(u[i], p):
+                for a in range(3):
+                    z_rate[a] = 0.0
+                break
 
 
 @kernel(inline="always")
@@ -277,9 +293,15 @@ class Geometric(Controller):
         rel = np.asarray(context["start_positions"], dtype=float) - start
         dist = np.linalg.norm(rel, axis=1)
         q_start = np.where(dist[:, None] > 1e-9, rel / np.maximum(dist, 1e-9)[:, None], qd)
+        from quadpayload.core.actuators.rotors import force_limit
+
         zeta = float(c.damping)
         wx, wq, wr = (float(c.payload_bandwidth), float(c.cable_bandwidth),
                       float(c.attitude_bandwidth))
+        integral = bool(c.payload_integral)
+        kx, kv = (3.0 * wx * wx, 3.0 * wx) if integral else (wx * wx, 2.0 * zeta * wx)
+        f_max = force_limit(s) if s.actuators.model != "ideal" else math.inf
+        q = s.quadrotor
         return GeometricParams(
             quad=nominal_quad(s), n=n, traj=context["traj"],
             payload_offset=np.ascontiguousarray(offset, dtype=float), drop=drop,
@@ -290,8 +312,13 @@ class Geometric(Controller):
             kc=float(s.cable.stiffness),
             payload_drag=float(s.payload.drag) if c.payload_drag_feedforward else 0.0,
             quad_drag=1.0 if c.quad_drag_feedforward else 0.0,
-            kx=wx * wx, kv=2.0 * zeta * wx, kq=wq * wq, kw=2.0 * zeta * wq,
-            kR=wr * wr, kOm=2.0 * zeta * wr)
+            kx=kx, kv=kv, kq=wq * wq, kw=2.0 * zeta * wq,
+            kR=wr * wr, kOm=2.0 * zeta * wr, ki=wx**3 if integral else 0.0, integral=integral,
+            anti_windup=math.isfinite(f_max), f_max=float(f_max),
+            b_over_d=float(q.lift_coefficient / q.moment_factor))
+
+    def n_states(self, scenario):
+        return 3 if scenario.controller.payload_integral else 0
 
     def work(self, scenario, context):
         n = scenario.formation.n
