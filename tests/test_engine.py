@@ -200,6 +200,7 @@ def test_divergent_run_returns_its_status_not_nans(mode):
     assert t < 3.0
 
 
+@pytest.mark.slow   # compiles the RK45 right-hand side of another loop
 def test_divergent_run_rk45_names_the_quad_and_state():
     r = simulate(load_scenario("paper-nsmc", {"sim.t_final": 5.0, "sim.integrator": "rk45",
                                               "controller.adaptation_sign": "paper"}))

@@ -14,7 +14,9 @@ from quadpayload.study.reproduce import reproduce
 FIELD = ["field-smc-known", "field-smc-unknown", "field-nsmc"]
 
 
-@pytest.mark.parametrize("sid", FIELD)
+# one by default (each compiles its own loop); all under -m slow
+@pytest.mark.parametrize("sid", [pytest.param(sid, marks=() if sid == "field-smc-unknown"
+                                              else pytest.mark.slow) for sid in FIELD])
 def test_field_scenarios_end_in_a_status_never_nan(sid):
     r = simulate(load_scenario(sid, {"sim.t_final": 2.0}))
     assert r.status_word in ("completed", "diverged"), r.message

@@ -9,7 +9,6 @@ import math
 
 import numpy as np
 import pytest
-from conftest import shipped_params
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.optimize import linprog
@@ -257,7 +256,9 @@ def test_a_diverged_actuator_state_is_named_as_one():
     assert "controller state 5" in RunStatus(L.ST_NONFINITE, -1, L.NPAY + 5, 0.5).message(True, 6)
 
 
-@pytest.mark.parametrize("sid", shipped_params(shipped_ids()))
+# one shipped scenario by default (each compiles its own loop with rotors); all under -m slow
+@pytest.mark.parametrize("sid", [pytest.param(sid, marks=() if sid == "cable-smc-unknown"
+                                              else pytest.mark.slow) for sid in shipped_ids()])
 def test_shipped_scenarios_on_a_realistic_frame_run_to_a_status_never_to_nan(sid):
     s = load_scenario(sid, {"actuators.model": "rotors", "quadrotor.preset": "generic-1kg",
                             "sim.t_final": 10.0})

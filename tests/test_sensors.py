@@ -300,6 +300,7 @@ def test_bad_levels_are_refused_naming_the_key(overrides, message):
     assert message in " ".join(str(info.value).split())
 
 
+@pytest.mark.slow   # compiles the RK45 right-hand side of another loop
 def test_a_bias_alone_runs_with_rk45():
     s = load_scenario("paper-smc-unknown", {"sensors.position.bias": [0.0, 0.0, 0.01],
                                             "sim.integrator": "rk45", "sim.t_final": 0.2})

@@ -45,14 +45,12 @@ from quadpayload.core.controllers.surfaces import (
 )
 from quadpayload.core.controllers.tracking import (
     FORCE_ESTIMATES,
-    clear_force_estimate,
-    copy_force_estimate,
     extension_params,
     extension_rates,
     n_extension_states,
     rotor_command_saturated,
+    state_force_estimate,
 )
-from quadpayload.core.dispatch import plant_forces
 from quadpayload.core.numerics import kernel
 from quadpayload.core.plants.quadrotor import affine_terms
 from quadpayload.core.stages import Controller, register
@@ -128,7 +126,6 @@ NSMCParams = namedtuple("NSMCParams", [
 # fres: the network's output in residual mode (the nominal model added gives fmodel)
 NSMCWork = namedtuple("NSMCWork", SURFACE_WORK_FIELDS + ("e_sum", "varpi", "sigma", "fres"))
 NETWORK = FORCE_ESTIMATES["network"]
-MEASURED = FORCE_ESTIMATES["measured"]
 
 
 @kernel(inline="always")
@@ -182,11 +179,8 @@ def _control(p, t, meas, trig, ref, z, work, plant, plant_work, u, z_rate):
     if ep.n_states > 0:
         if ep.force_estimate == NETWORK:
             _network_force(work, sp, qn.m, n)
-        elif ep.force_estimate == MEASURED:
-            plant_forces(plant, t, meas, u, plant_work)
-            copy_force_estimate(plant_work.fext, work, n)
         else:
-            clear_force_estimate(work, n)
+            state_force_estimate(ep, plant, t, meas, u, plant_work, work, n)
         extension_rates(meas, trig, ref, z, work.s, ep, qn, work, u, n, z_rate)
     if ep.anti_windup:
         for i in range(n):

@@ -26,21 +26,17 @@ from quadpayload.core.controllers.surfaces import (
     surface_work,
 )
 from quadpayload.core.controllers.tracking import (
-    FORCE_ESTIMATES,
     TwistingConfig,
-    clear_force_estimate,
-    copy_force_estimate,
     extension_params,
     extension_rates,
     n_extension_states,
+    state_force_estimate,
     twisting_term,
 )
-from quadpayload.core.dispatch import plant_forces
 from quadpayload.core.numerics import kernel, switching
 from quadpayload.core.stages import Controller, register
 
 SWITCHING = {"sign": 0, "sat": 1, "tanh": 2, "super_twisting": 3}
-MEASURED = FORCE_ESTIMATES["measured"]
 
 
 class SMCUnknownConfig(SurfaceControllerConfig):
@@ -91,11 +87,7 @@ def _control(p, t, meas, trig, ref, z, work, plant, plant_work, u, z_rate):
         inputs_from_drift_model(meas[L.NX * i: L.NX * i + L.NX], trig[i], 0.0, 0.0, 0.0, qn,
                                 sp, work.brk[i], work.fmodel[i], u[i])
     if ep.n_states > 0:
-        if ep.force_estimate == MEASURED:
-            plant_forces(plant, t, meas, u, plant_work)
-            copy_force_estimate(plant_work.fext, work, n)
-        else:
-            clear_force_estimate(work, n)
+        state_force_estimate(ep, plant, t, meas, u, plant_work, work, n)
         extension_rates(meas, trig, ref, z, work.s, ep, qn, work, u, n, z_rate)
 
 

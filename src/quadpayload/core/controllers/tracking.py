@@ -32,10 +32,12 @@ from pydantic import Field
 
 from quadpayload.config.fields import PositiveFloat, Section, quantity
 from quadpayload.core import layout as L
+from quadpayload.core.dispatch import plant_forces
 from quadpayload.core.numerics import kernel
 from quadpayload.core.plants.quadrotor import C_PSI, S_PSI, rotor_forces
 
 FORCE_ESTIMATES = {"none": 0, "model": 1, "network": 2, "measured": 3}
+NONE, MEASURED = FORCE_ESTIMATES["none"], FORCE_ESTIMATES["measured"]
 TILT_STATES = 6         # phi_d, phi_d', phi_d'', theta_d, theta_d', theta_d'' per quad
 EXTRA_STATES = 4        # one per surface (integral, super-twisting)
 MIN_VERTICAL_SHARE = 0.2  # below this share of its weight the thrust sets no tilt
@@ -256,3 +258,16 @@ def copy_force_estimate(fext, work, n):
         for a in range(3):
             work.force_hat[i, a] = fext[i, a]
 
+
+
+@kernel(inline="always")
+def state_force_estimate(ep, plant, t, meas, u, plant_work, work, n):
+    """The feed-forward's force estimate where it needs no model of the controller's own: a
+    load cell's reading (``measured``: the plant's force at the measured state, on a plant
+    whose forces follow from the state) or nothing (``none``); other estimates are left as the
+    controller set them."""
+    if ep.force_estimate == MEASURED:
+        plant_forces(plant, t, meas, u, plant_work)
+        copy_force_estimate(plant_work.fext, work, n)
+    elif ep.force_estimate == NONE:
+        clear_force_estimate(work, n)
