@@ -13,7 +13,10 @@ from quadpayload.core.controllers.network import (
     hidden_preactivation,
     outputs_and_rates,
 )
-from quadpayload.core.controllers.surfaces import coupled_surface_gains, surface_coefficients
+from quadpayload.core.controllers.surface_gains import (
+    coupled_surface_gains,
+    surface_coefficients,
+)
 from quadpayload.sim.assemble import assemble
 
 

@@ -17,7 +17,10 @@ from scipy.integrate import solve_ivp
 from quadpayload import ScenarioError, load_scenario
 from quadpayload.core import layout as L
 from quadpayload.core.controllers.network import N_IN, rbf_activate, rbf_centres
-from quadpayload.core.controllers.surfaces import integral_surface_gains, surface_coefficients
+from quadpayload.core.controllers.surface_gains import (
+    integral_surface_gains,
+    surface_coefficients,
+)
 from quadpayload.core.controllers.tracking import (
     _filter_rates,
     desired_tilt,

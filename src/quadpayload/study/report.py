@@ -64,7 +64,7 @@ def _setup(records: list[RunRecord], meta: dict[str, Any]) -> Section:
     lead = s.leader
     lead_text = (f"ramp from {list(lead.start)} m at {list(lead.velocity)} m/s"
                  if lead.kind == "ramp" else lead.kind)
-    from quadpayload.core.controllers.surfaces import coupled_surface_gains, hover_couplings
+    from quadpayload.core.controllers.surface_gains import coupled_surface_gains, hover_couplings
 
     psi = getattr(lead, "yaw", 0.0)
     s_y = -1.0 if s.plant.y_sign == "rotation" else 1.0
