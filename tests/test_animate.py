@@ -1,5 +1,5 @@
 """``quadpayload animate``: an MP4 and a GIF of the shipped cable NSMC run (a 1 s run, the
-session's ``cable_nsmc_folder``) with the frame count and the size asked for; the paper plant
+shared ``cable_nsmc_folder`` fixture) with the frame count and the size asked for; the paper plant
 (no payload) animates too; bad input exits 2 with one line naming the argument, a failure
 inside exits 3; the frame times and the numbers shown, against hand-computed values."""
 
