@@ -133,12 +133,34 @@ def quad_names(ds: xr.Dataset) -> list[str]:
             for q in ds["quad"].values]
 
 
+def controller_options(s) -> list[str]:
+    """The options beyond the paper's form that a run's controller has on, in words."""
+    c = s.controller
+    out = []
+    if getattr(c, "tracking", "paper") == "tilt":
+        out.append(f"tilt feed-forward (force: {c.tilt.force_estimate})")
+    network = getattr(c, "network", None)
+    if network is not None and network.mode == "residual":
+        out.append("residual network")
+    if network is not None and network.basis == "rbf":
+        out.append("RBF network")
+    if getattr(c, "surface", "paper") == "integral":
+        out.append("integral surfaces")
+    if getattr(c, "switching", "") == "super_twisting":
+        out.append("super-twisting")
+    if getattr(c, "payload_integral", False):
+        out.append("payload integral")
+    if s.reference.smooth_start > 0.0:
+        out.append(f"{s.reference.smooth_start:g} s smooth start")
+    return out
+
+
 def describe(ds: xr.Dataset) -> str:
-    """One line: controller, plant, control mode, gains, status."""
+    """One line: controller and its options, plant, control mode, gains, status."""
     s = scenario_of(ds)
     ctrl = controller_name(ds.attrs.get("controller", "?"))
     plant = PLANT_NAMES.get(ds.attrs.get("plant", ""), ds.attrs.get("plant", "?"))
-    parts = [ctrl, plant]
+    parts = [ctrl, *(controller_options(s) if s is not None else []), plant]
     if s is not None:
         if s.sim.control == "sampled":
             parts.append(f"{s.sim.control_rate:g} Hz zero-order hold")
