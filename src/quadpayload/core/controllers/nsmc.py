@@ -152,7 +152,7 @@ def _control(p, t, meas, trig, ref, z, work, plant, plant_work, u, z_rate):
         activate(work.sigma)
     for i in range(n):
         q = meas[L.NX * i: L.NX * i + L.NX]
-        f_z, f_y, f_phi, f_x, f_theta, f_psi, g1, g3, g5, g6, r_x, r_y = affine_terms(
+        _, _, _, _, _, _, g1, g3, g5, g6, r_x, r_y = affine_terms(
             q, trig[i], 0.0, 0.0, 0.0, 0.0, 0.0, qn)
         fm = work.fmodel[i]
         outputs_and_rates(z, i * N_OUT * h, work.sigma[i * h: (i + 1) * h], work.s[i], adapt,
@@ -160,7 +160,10 @@ def _control(p, t, meas, trig, ref, z, work, plant, plant_work, u, z_rate):
         b = work.brk[i]
         if p.residual:
             # f = nominal rigid body (no external force, thrust terms added once u1 is known)
-            # + the network's residual
+            # + the network's residual; its drift terms are formed here only, so the full
+            # network's loop does not carry them
+            f_z, f_y, f_phi, f_x, f_theta, f_psi, _, _, _, _, _, _ = affine_terms(
+                q, trig[i], 0.0, 0.0, 0.0, 0.0, 0.0, qn)
             nominal = surface_order(f_z, f_y, f_phi, f_x, f_theta, f_psi, sp.pairing)
             for k in range(N_OUT):
                 work.fres[i, k] = fm[k]

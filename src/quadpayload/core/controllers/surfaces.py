@@ -131,10 +131,11 @@ class SurfaceControllerConfig(ControllerSection):
 
 # surface coefficients a_kj of eq. 13 (a13 = a14 = a43 = a44 = 0 are not stored), the reaching
 # gains eta_k and the channel pairing (R7: 0 standard, 1 paper)
-# a10, a20, a30: the integral gains (zero with surface: paper)
+# a10, a20, a30: the integral gains (zero with surface: paper); extended: the surfaces read a
+# desired attitude or integrals (tracking: tilt, surface: integral), else the paper's forms
 SurfaceParams = namedtuple("SurfaceParams", [
     "pairing", "a10", "a11", "a12", "a20", "a21", "a22", "a23", "a24", "a30", "a31", "a32",
-    "a33", "a34", "a41", "a42", "eta1", "eta2", "eta3", "eta4"])
+    "a33", "a34", "a41", "a42", "eta1", "eta2", "eta3", "eta4", "extended"])
 
 _F = ("f1", "f2", "f3", "f4", "f5", "f6")
 _S = ("s1", "s2", "s3", "s4")
@@ -167,7 +168,8 @@ def surface_params(s) -> SurfaceParams:
     return SurfaceParams(
         pairing=0 if s.controller.pairing == "standard" else 1,
         **{k: float(a[k]) for k in SurfaceParams._fields if k.startswith("a")},
-        eta1=eta[0], eta2=eta[1], eta3=eta[2], eta4=eta[3])
+        eta1=eta[0], eta2=eta[1], eta3=eta[2], eta4=eta[3],
+        extended=s.controller.tracking == "tilt" or s.controller.surface == "integral")
 
 
 def nominal_quad(s):
@@ -215,6 +217,16 @@ def tracking_errors(y, refs, n, e_pos, e_vel):
 
 
 @kernel(inline="always")
+def _paper_coupled(q, ref, e_pos, e_vel, ax, ang, a1, a2, a3, a4, eta):
+    """Surface s2 or s3 of eq. 13 with zero desired roll and pitch, and its bracket."""
+    e_ang = -q[ang]
+    e_ang_dot = -q[ang + 6]
+    s = a1 * e_vel[ax] + a2 * e_pos[ax] + a3 * e_ang_dot + a4 * e_ang
+    b = a1 * ref[L.R_ACC + ax] + a2 * e_vel[ax] + a4 * e_ang_dot + eta * s
+    return s, b
+
+
+@kernel(inline="always")
 def _coupled(q, ref, e_pos, e_vel, ax, ang, att, a0, a1, a2, a3, a4, eta, e_int):
     """Surface s2 or s3 of eq. 13 and its bracket (see :func:`surfaces_and_brackets`);
     ``att`` = (zeta_d, zeta_d', zeta_d'') the desired angle and its rates."""
@@ -244,6 +256,17 @@ def surfaces_and_brackets(q, ref, e_pos, e_vel, sp, att_d, e_int, out_s, out_b, 
     ax3 = position_axis(1, pairing)
     e_psi = ref[L.R_PSI] - q[L.PSI]
     e_psi_dot = ref[L.R_PSID] - q[L.PSID]
+    out_s[3] = sp.a41 * e_psi_dot + sp.a42 * e_psi
+    out_b[3] = sp.a41 * ref[L.R_PSIDD] + sp.a42 * e_psi_dot + sp.eta4 * out_s[3]
+    if not sp.extended:
+        # the paper's surfaces: zero desired roll and pitch, no integrals
+        out_s[0] = sp.a11 * e_vel[2] + sp.a12 * e_pos[2]
+        out_b[0] = sp.a11 * ref[L.R_ACC + 2] + sp.a12 * e_vel[2] + sp.eta1 * out_s[0]
+        out_s[1], out_b[1] = _paper_coupled(q, ref, e_pos, e_vel, ax2, L.PHI, sp.a21, sp.a22,
+                                            sp.a23, sp.a24, sp.eta2)
+        out_s[2], out_b[2] = _paper_coupled(q, ref, e_pos, e_vel, ax3, L.THETA, sp.a31, sp.a32,
+                                            sp.a33, sp.a34, sp.eta3)
+        return
     out_s[0] = sp.a11 * e_vel[2] + sp.a12 * e_pos[2] + sp.a10 * e_int[0]
     out_b[0] = (sp.a11 * ref[L.R_ACC + 2] + sp.a12 * e_vel[2] + sp.a10 * e_pos[2]
                 + sp.eta1 * out_s[0])
@@ -251,8 +274,6 @@ def surfaces_and_brackets(q, ref, e_pos, e_vel, sp, att_d, e_int, out_s, out_b, 
                                   sp.a21, sp.a22, sp.a23, sp.a24, sp.eta2, e_int[1])
     out_s[2], out_b[2] = _coupled(q, ref, e_pos, e_vel, ax3, L.THETA, att_d[3:6], sp.a30,
                                   sp.a31, sp.a32, sp.a33, sp.a34, sp.eta3, e_int[2])
-    out_s[3] = sp.a41 * e_psi_dot + sp.a42 * e_psi
-    out_b[3] = sp.a41 * ref[L.R_PSIDD] + sp.a42 * e_psi_dot + sp.eta4 * out_s[3]
     out_e[0] = e_pos[2]
     out_e[1] = e_pos[ax2]
     out_e[2] = e_pos[ax3]
