@@ -270,11 +270,14 @@ def _field(records: list[RunRecord]) -> list[Section]:
                for q in r.metrics.get("quads", [])]
         peak = [q.get("peak_rotor_force_n", float("nan")) for q in r.metrics.get("quads", [])]
         steady = "/".join(f"{r.worst('steady_error_m', c):.2f}" for c in "xyz")
+        payload = r.payload_error()
         rows.append([r.run_id, r.label, r.status if r.completed else r.message, steady,
+                     "n/a" if payload is None else f"{payload:.3f}",
                      f"{r.metrics.get('min_quad_distance_m', float('nan')):.2f}",
                      f"{max(sat) if sat else float('nan'):.1%}",
                      f"{max(peak) if peak else float('nan'):.2f}"])
-    header = ["run", "controller", "status", "worst steady |e| x/y/z [m]", "min quad-quad [m]",
+    header = ["run", "controller", "status", "worst steady |e| x/y/z [m]",
+              "payload steady |e| [m]", "min quad-quad [m]",
               "rotor saturation share (worst quad)", "peak rotor force [N]"]
     return [Section("Field conditions", [
         Paragraph("The paper's controllers on a loop a real team has (the field-* scenarios): "
