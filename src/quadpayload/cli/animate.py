@@ -8,16 +8,9 @@ import time
 from pathlib import Path
 
 from quadpayload.cli.app import EXIT_OK, CliError
-from quadpayload.cli.arguments import open_run, out_path, positive_float, positive_int
+from quadpayload.cli.arguments import open_run, out_file, positive_float, positive_int
 
 SUFFIXES = (".mp4", ".gif")
-
-
-def _animation_path(text: str) -> Path:
-    path = out_path(text)
-    if path.suffix.lower() not in SUFFIXES:
-        raise argparse.ArgumentTypeError(f"the file name ends in .mp4 or .gif, got {text!r}")
-    return path
 
 
 def _time(text: str) -> float:
@@ -40,7 +33,7 @@ def add_animate(commands) -> None:
                     "imageio-ffmpeg) or GIF (Pillow), chosen by the suffix of --out.")
     p.add_argument("run", metavar="RUN_DIR", type=Path,
                    help="a run folder (of 'run' or 'reproduce') or its result.nc")
-    p.add_argument("--out", required=True, metavar="FILE", type=_animation_path,
+    p.add_argument("--out", required=True, metavar="FILE", type=out_file(*SUFFIXES),
                    help="the animation, formation.mp4 or formation.gif")
     p.add_argument("--start", type=_time, default=0.0, metavar="S",
                    help="first instant shown, s (default: 0)")

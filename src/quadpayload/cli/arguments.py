@@ -36,6 +36,18 @@ def out_path(text: str) -> Path:
     return Path(text)
 
 
+def out_file(*suffixes: str):
+    """An ``--out`` file type whose name must end in one of ``suffixes`` (the first names the
+    kind in the message), for ``argparse``'s ``type=``."""
+    def parse(text: str) -> Path:
+        path = out_path(text)
+        if path.suffix.lower() not in suffixes:
+            raise argparse.ArgumentTypeError(
+                f"the file name ends in {' or '.join(suffixes)}, got {text!r}")
+        return path
+    return parse
+
+
 def make_out_folder(out: Path) -> None:
     """Create the ``--out`` folder (and its parents) before any work, so that a bad one does not
     cost a run."""

@@ -7,14 +7,7 @@ import argparse
 from pathlib import Path
 
 from quadpayload.cli.app import EXIT_OK, CliError
-from quadpayload.cli.arguments import open_run, out_path, positive_int
-
-
-def _html_path(text: str) -> Path:
-    path = out_path(text)
-    if path.suffix.lower() not in (".html", ".htm"):
-        raise argparse.ArgumentTypeError(f"the file name ends in .html, got {text!r}")
-    return path
+from quadpayload.cli.arguments import open_run, out_file, positive_int
 
 
 def add_view(commands) -> None:
@@ -27,7 +20,7 @@ def add_view(commands) -> None:
                     "plotly.js inside: it opens in a browser with no network.")
     p.add_argument("run", metavar="RUN_DIR", type=Path,
                    help="a run folder (of 'run' or 'reproduce') or its result.nc")
-    p.add_argument("--out", required=True, metavar="FILE", type=_html_path,
+    p.add_argument("--out", required=True, metavar="FILE", type=out_file(".html", ".htm"),
                    help="the page, e.g. view.html")
     p.add_argument("--frames", type=positive_int, default=None, metavar="N",
                    help="at most N instants on the slider (default: 240)")

@@ -34,6 +34,7 @@ from quadpayload.study.verdicts import (
     judge,
     measure,
     worst,
+    worst_each,
 )
 
 TILT = {"controller.tracking": "tilt"}
@@ -97,10 +98,6 @@ TILT_P1 = ("tilt-smc-known", "tilt-smc-unknown", "tilt-nsmc")
 ST, SAT, SIGN = "chatter-smc-unknown-st", "chatter-smc-unknown", "chatter-smc-unknown-sign"
 
 
-def _worst_each(name: str, runs: Sequence[str], metric: str, *components: str) -> Read:
-    return Read(name, tuple(runs), metric, components, by_run=True)
-
-
 def _all_at_most(name: str, key: str):
     """Every run's value (a by-run mapping) <= tol[key]."""
     return lambda f: bool(f[name]) and max(f[name].values()) <= f.tol[key]
@@ -122,7 +119,7 @@ TILT_REMOVES_OFFSET = Claim(
     paper="steady |e_x|, |e_y| <= 0.01 m (the paper's surfaces: 0.91 m, 0.27 m)",
     tolerance={"xy": 0.01},
     needs=TILT_P1,
-    reads=(_worst_each("exy", TILT_P1, "steady_error_m", "x", "y"),),
+    reads=(worst_each("exy", TILT_P1, "steady_error_m", "x", "y"),),
     ours=(Each("exy", "{run} {value:.4f} m", prefix="worst steady |e_x|, |e_y|: "),),
     parts=(Part(_all_at_most("exy", "xy"),
                 "the desired roll and pitch balance the drag at the desired velocity under the "
