@@ -8,13 +8,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from conftest import shipped_params
+from sensing import measure, sensors_of
 
 from quadpayload import ScenarioError, load_scenario, simulate
 from quadpayload.config.scenario import shipped_ids, validate
 from quadpayload.config.sensing import PRESETS, ChannelLevels, resolve
-from quadpayload.core import dispatch, sensor_noise
 from quadpayload.core import layout as L
-from quadpayload.core.plants.quadrotor import C_PHI, S_PHI, TRIG_WIDTH, attitude_trig
+from quadpayload.core import sensor_noise
+from quadpayload.core.plants.quadrotor import C_PHI, S_PHI
 from quadpayload.sim.assemble import assemble
 from quadpayload.sim.batch import simulate_batch
 from quadpayload.sim.store import load_result
@@ -29,22 +30,6 @@ IDEAL_SENSING = [sid for sid in shipped_ids() if not sid.startswith("field-")]
 
 def _levels(sigma, bias_sigma=(0.0, 0.0, 0.0), rate=1000.0, bias=None) -> ChannelLevels:
     return ChannelLevels(tuple(sigma), bias, tuple(bias_sigma), rate, "test")
-
-
-def _sensors(sid: str, over: dict):
-    """The noisy sensors' bundle of a scenario and the scenario."""
-    s = load_scenario(sid, {"sim.t_final": 2.0, **over})
-    return assemble(s).loop.sensors, s
-
-
-def _measure(p, t: float, y: np.ndarray, with_trig: bool = False):
-    """What the noisy sensors give at (t, y), through the generic stage function (and the
-    trig of the measured angles)."""
-    n = p.n
-    meas, trig, meas_trig = np.zeros(y.size), np.zeros((n, TRIG_WIDTH)), np.zeros((n, TRIG_WIDTH))
-    attitude_trig(y, n, trig)
-    dispatch.sense(p, t, y, trig, (), meas, meas_trig)
-    return (meas, meas_trig) if with_trig else meas
 
 
 # --- statistics ---------------------------------------------------------------------------------
@@ -113,28 +98,28 @@ def test_a_resolved_scenario_takes_another_preset_by_one_key():
 # --- zero-order hold ----------------------------------------------------------------------------
 
 def test_the_noise_is_held_within_a_sample_and_changes_at_its_boundary():
-    p, s = _sensors("paper-smc-known", MOCAP)   # 100 Hz: a sample is 10 steps of 1 ms
+    p, s = sensors_of("paper-smc-known", MOCAP)   # 100 Hz: a sample is 10 steps of 1 ms
     y = assemble(s).y0.copy()
     dt = s.sim.dt
     for k in (0, 3, 57):
         # every RK4 stage time of every step inside sample k
         inside = [(10 * k + j) * dt + node * dt for j in range(10) for node in (0.0, 0.5, 1.0)
                   if (j, node) != (9, 1.0)]
-        held = [_measure(p, t, y) - y for t in inside]
+        held = [measure(p, t, y) - y for t in inside]
         for h in held[1:]:
             np.testing.assert_array_equal(h, held[0])
-        after = _measure(p, (10 * k + 10) * dt, y) - y
+        after = measure(p, (10 * k + 10) * dt, y) - y
         for group, off in GROUP_STATES.items():
             assert np.all(after[off:off + 3] != held[0][off:off + 3]), group
 
 
 def test_the_controller_gets_the_trig_of_the_measured_angles():
-    p, s = _sensors("cable-nsmc", GPS)
+    p, s = sensors_of("cable-nsmc", GPS)
     y = assemble(s).y0.copy()
     rng = np.random.default_rng(4)
     for i in range(3):
         y[L.NX * i + L.PHI: L.NX * i + L.PSI + 1] = rng.uniform(-1.0, 1.0, 3)
-    meas, meas_trig = _measure(p, 0.731, y, with_trig=True)
+    meas, meas_trig = measure(p, 0.731, y, with_trig=True)
     angles = np.array([meas[L.NX * i + L.PHI: L.NX * i + L.PSI + 1] for i in range(3)])
     np.testing.assert_allclose(meas_trig[:, C_PHI:C_PHI + 3], np.cos(angles), rtol=0, atol=4e-15)
     np.testing.assert_allclose(meas_trig[:, S_PHI:S_PHI + 3], np.sin(angles), rtol=0, atol=4e-15)
@@ -165,10 +150,10 @@ def test_the_compiled_and_the_numpy_index_agree():
 # --- determinism --------------------------------------------------------------------------------
 
 def test_the_noise_replays_from_the_seed_and_each_group_has_its_own_stream():
-    a, _ = _sensors("paper-nsmc", MOCAP)
-    b, _ = _sensors("paper-nsmc", MOCAP)
-    c, _ = _sensors("paper-nsmc", {**MOCAP, "sim.seed": 1})
-    d, _ = _sensors("paper-nsmc", {**MOCAP, "sensors.position.rate": 50.0})
+    a, _ = sensors_of("paper-nsmc", MOCAP)
+    b, _ = sensors_of("paper-nsmc", MOCAP)
+    c, _ = sensors_of("paper-nsmc", {**MOCAP, "sim.seed": 1})
+    d, _ = sensors_of("paper-nsmc", {**MOCAP, "sensors.position.rate": 50.0})
     for group in ("position", "velocity", "attitude", "rates"):
         np.testing.assert_array_equal(getattr(a, group), getattr(b, group))
         assert np.abs(getattr(a, group) - getattr(c, group)).max() > 0.0
@@ -201,7 +186,11 @@ def test_noisy_sensors_without_noise_are_the_true_state_loop_bit_for_bit(sid):
     true = simulate(load_scenario(sid, {"sim.t_final": 1.0}))
     zero = simulate(load_scenario(sid, {"sim.t_final": 1.0, "sensors.model": "noisy"}))
     np.testing.assert_array_equal(zero.states, true.states)
-    np.testing.assert_array_equal(zero.diag, true.diag)
+    np.testing.assert_array_equal(zero.diag[:, :, :true.diag.shape[2]], true.diag)
+    # and the controller was given the truth, as the sensors' own columns log it
+    ds = zero.to_dataset()
+    np.testing.assert_array_equal(ds["measured_position"].values, ds["position"].values)
+    np.testing.assert_array_equal(ds["measured_rates"].values, ds["angular_rate"].values)
 
 
 # --- the closed loop ----------------------------------------------------------------------------
@@ -246,12 +235,13 @@ def test_the_dataset_holds_the_truth_plus_the_held_noise_and_bias(tmp_path):
         measured = ds[f"measured_{group}"]
         assert measured.dims == ds[name].dims
         np.testing.assert_array_equal(measured.values, ds[name].values + table[k])
-        np.testing.assert_array_equal(np.asarray(measured.attrs["bias"]),
-                                      p.bias[("position", "velocity", "attitude", "rates")
-                                             .index(group)].ravel())
+        g = ("position", "velocity", "attitude", "rates").index(group)
+        np.testing.assert_array_equal(ds[f"sensor_bias_{group}"].values, p.bias[g])
+        np.testing.assert_array_equal(ds[f"sensor_bias_{group}"].attrs["noise_sigma"],
+                                      p.sigma[g])
     # continuous control: at a log time the controller was given exactly the logged row
     j = 37
-    meas = _measure(p, float(ds.time[j]), r.states[j].copy())
+    meas = measure(p, float(ds.time[j]), r.states[j].copy())
     for group, off in GROUP_STATES.items():
         np.testing.assert_array_equal(meas[L.NX * 2 + off: L.NX * 2 + off + 3],
                                       ds[f"measured_{group}"].values[j, 2])
@@ -260,7 +250,7 @@ def test_the_dataset_holds_the_truth_plus_the_held_noise_and_bias(tmp_path):
     r.save(tmp_path / "run")
     saved = load_result(tmp_path / "run")
     np.testing.assert_array_equal(saved["measured_rates"].values, ds["measured_rates"].values)
-    assert len(saved["measured_position"].attrs["bias"]) == 3 * 3
+    assert saved["sensor_bias_position"].shape == (3, 3)
     assert "measured_position" not in simulate(load_scenario("cable-nsmc", {
         "sim.t_final": 0.1})).to_dataset()
 

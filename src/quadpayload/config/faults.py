@@ -4,7 +4,10 @@
   then on (the cable plant only);
 - ``{kind: rotor, quad, rotor, efficiency, at}``: from ``at`` on, rotor ``rotor`` (1..4, eq. 2's
   F1..F4) of quad ``quad`` makes ``efficiency`` times the force it would (0: the motor is off;
-  ``actuators.model: rotors`` only).
+  ``actuators.model: rotors`` only);
+- ``{kind: sensor, quad, at, duration}``: quad ``quad``'s measurements drop out from ``at`` for
+  ``duration`` seconds: its controller keeps the last measurement it got (``sensors.model:
+  noisy`` only; docs/sensors.md).
 
 Quads are numbered 1..N, as in the run status and the figures (docs/conventions.md).
 """
@@ -15,7 +18,7 @@ from typing import Annotated, Literal, Union
 
 from pydantic import Discriminator, Field
 
-from quadpayload.config.fields import Integer, NonNegFloat, Section, quantity
+from quadpayload.config.fields import Integer, NonNegFloat, PositiveFloat, Section, quantity
 
 
 class CableBreak(Section):
@@ -37,7 +40,17 @@ class RotorFault(Section):
     at: NonNegFloat = quantity(..., "s", "when the rotor loses efficiency")
 
 
-Fault = Annotated[Union[CableBreak, RotorFault], Discriminator("kind")]
+class SensorDropout(Section):
+    """A quad's measurements drop out: its controller holds the last one it got."""
+
+    kind: Literal["sensor"] = Field("sensor", description="sensor: a quad's measurements drop "
+                                                          "out")
+    quad: Integer = Field(..., ge=1, description="the quad whose measurements drop out, 1..N")
+    at: NonNegFloat = quantity(..., "s", "when the dropout starts")
+    duration: PositiveFloat = quantity(..., "s", "how long the last measurement is held")
+
+
+Fault = Annotated[Union[CableBreak, RotorFault, SensorDropout], Discriminator("kind")]
 
 
 def fault_label(fault) -> str:
@@ -45,6 +58,9 @@ def fault_label(fault) -> str:
     if fault.kind == "rotor":
         what = "stops" if fault.efficiency == 0.0 else f"drops to {fault.efficiency:.0%}"
         return f"rotor {fault.rotor} of quad {fault.quad} {what} at t = {fault.at:g} s"
+    if fault.kind == "sensor":
+        return (f"measurements of quad {fault.quad} drop out at t = {fault.at:g} s for "
+                f"{fault.duration:g} s")
     return f"cable of quad {fault.quad} breaks at t = {fault.at:g} s"
 
 

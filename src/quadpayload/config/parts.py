@@ -27,6 +27,7 @@ from quadpayload.config.fields import (
 )
 from quadpayload.config.sensing import (
     AttitudeChannel,
+    NeighboursChannel,
     PositionChannel,
     RatesChannel,
     SensorPreset,
@@ -125,10 +126,14 @@ class SensorsConfig(_StageChoice):
     rate: PositiveFloat | None = quantity(
         None, "Hz", "measurement rate of every group without its own; null: the preset's "
                     "(perfect: one sample per sim.dt)")
+    filter_time_constant: PositiveFloat | None = quantity(
+        None, "s", "time constant of a first-order digital filter on every group without its "
+                   "own; null: unfiltered")
     position: PositionChannel = PositionChannel()
     velocity: VelocityChannel = VelocityChannel()
     attitude: AttitudeChannel = AttitudeChannel()
     rates: RatesChannel = RatesChannel()
+    neighbours: NeighboursChannel = NeighboursChannel()
 
     @model_validator(mode="before")
     @classmethod

@@ -236,6 +236,10 @@ class Scenario(Section):
             if fault.kind == "rotor" and self.actuators.model != "rotors":
                 raise ValueError(f"faults.{k}.kind: a rotor fault needs actuators.model: rotors "
                                  f"(actuators.model is {self.actuators.model!r})")
+            if fault.kind == "sensor" and self.sensors.model != "noisy":
+                raise ValueError(f"faults.{k}.kind: a sensor dropout needs sensors.model: noisy "
+                                 f"(sensors.model is {self.sensors.model!r}; noisy with the "
+                                 f"perfect preset holds the true state)")
             if fault.kind == "cable" and self.plant.model != "cable":
                 raise ValueError(f"faults.{k}.kind: a cable break needs plant.model: cable "
                                  f"(plant.model is {self.plant.model!r})")

@@ -6,7 +6,10 @@ A channel group is three states of a quad (layout.py): ``position`` (x, y, z), `
 (xdot, ydot, zdot), ``attitude`` (phi, theta, psi) and ``rates`` (the Euler rates phidot,
 thetadot, psidot, which the state holds). Each has a white-noise standard deviation ``sigma``
 of one measurement, a constant ``bias`` (given, or drawn once per run and quad from
-``bias_sigma``) and a measurement ``rate``. Every key is SI; ``null`` takes the preset's value.
+``bias_sigma``), a measurement ``rate`` and an optional first-order digital filter
+(``filter_time_constant``). ``neighbours`` sets a separate noise level for the relative positions
+of the neighbours that the formation terms read (the paper's future work); without it they come
+from the quads' own measured positions. Every key is SI; ``null`` takes the preset's value.
 
 This module checks what one section can check; :func:`check_scenario` checks what needs the
 rest of the scenario (the integration step, the control mode, the number of quads).
@@ -99,6 +102,10 @@ def _channel(group: str, what: str) -> type[Section]:
                         f"axes or one each; null: the preset's")),
         rate=(PositiveFloat | None, quantity(
             None, "Hz", f"{what} measurement rate; null: sensors.rate")),
+        filter_time_constant=(PositiveFloat | None, quantity(
+            None, "s", f"time constant of a first-order digital filter on the {what} "
+                       f"measurement; null: sensors.filter_time_constant (null there: "
+                       f"unfiltered)")),
     )
 
 
@@ -107,6 +114,25 @@ PositionChannel = _channel("position", "position")
 VelocityChannel = _channel("velocity", "velocity")
 AttitudeChannel = _channel("attitude", "attitude")
 RatesChannel = _channel("rates", "Euler-rate")
+
+
+class NeighboursChannel(Section):
+    """The relative positions p_j - p_i of its neighbours that each quad measures (the
+    formation terms' input), with a noise level of their own."""
+
+    sigma: (Annotated[NonNegFloat, Field(le=LIMITS["position"])] | None) = quantity(
+        None, "m", "white-noise standard deviation of one relative position measurement, per "
+                   "axis and neighbour; null: the formation terms read the quads' own measured "
+                   "positions")
+    rate: PositiveFloat | None = quantity(
+        None, "Hz", "relative measurement rate; null: the position rate")
+
+    @model_validator(mode="after")
+    def _rate_needs_sigma(self):
+        if self.rate is not None and self.sigma is None:
+            raise ValueError("sensors.neighbours.rate needs sensors.neighbours.sigma (without "
+                             "it the formation terms read the measured positions)")
+        return self
 
 
 def _given(value: Any) -> bool:
@@ -118,8 +144,9 @@ def _given(value: Any) -> bool:
 
 def noise_keys_given(data: dict) -> list[str]:
     """The dotted keys of a sensors mapping that set a level (a rate or a channel key)."""
-    keys = ["sensors.rate"] if data.get("rate") is not None else []
-    for group in GROUPS:
+    keys = [f"sensors.{k}" for k in ("rate", "filter_time_constant")
+            if data.get(k) is not None]
+    for group in (*GROUPS, "neighbours"):
         value = data.get(group)
         if isinstance(value, BaseModel):
             value = value.model_dump()
@@ -171,6 +198,7 @@ class ChannelLevels(NamedTuple):
     bias_sigma: tuple[float, float, float]      # of the drawn bias (when bias is None)
     rate: float                                 # Hz
     rate_key: str                               # the key the rate comes from (for messages)
+    filter_time_constant: float = 0.0           # s; 0: unfiltered
 
 
 def _three(value) -> tuple[float, float, float]:
@@ -202,8 +230,32 @@ def resolve(sensors, dt: float) -> dict[str, ChannelLevels]:
             rate, key = preset.rate, f"sensors.preset ({sensors.preset})"
         else:
             rate, key = 1.0 / dt, "sim.dt (one sample per step)"
-        out[group] = ChannelLevels(sigma, bias, bias_sigma, rate, key)
+        tau = channel.filter_time_constant
+        if tau is None:
+            tau = sensors.filter_time_constant
+        out[group] = ChannelLevels(sigma, bias, bias_sigma, rate, key, float(tau or 0.0))
     return out
+
+
+class NeighbourLevels(NamedTuple):
+    """The resolved relative-position channel: sigma per axis and neighbour, rate [Hz]."""
+
+    sigma: float
+    rate: float
+    rate_key: str
+
+
+def resolve_neighbours(sensors, dt: float) -> NeighbourLevels | None:
+    """The relative-position channel, or None when the formation terms read the measured
+    positions (``sensors.neighbours.sigma`` null). Its rate: its own, else the position
+    group's."""
+    nb = sensors.neighbours
+    if sensors.model != "noisy" or nb.sigma is None:
+        return None
+    if nb.rate is not None:
+        return NeighbourLevels(float(nb.sigma), float(nb.rate), "sensors.neighbours.rate")
+    position = resolve(sensors, dt)["position"]
+    return NeighbourLevels(float(nb.sigma), position.rate, position.rate_key)
 
 
 def _whole(ratio: float) -> bool:
@@ -218,31 +270,52 @@ def check_scenario(scenario) -> None:
       multiple of the other: then every new measurement reaches the controller at a control
       sample (sensor slower) or every control sample reads a measurement taken at that instant
       (sensor faster), and the held noise changes on the control grid;
+    - with sampled control, a filtered group faster than the controller: the digital filter
+      runs on the samples the controller reads;
     - a per-quad bias list whose length is not ``formation.n``;
-    - white noise with ``sim.integrator: rk45`` (a piecewise-constant input: its step
-      collapses at every sample).
+    - white noise, a filter or a dropout with ``sim.integrator: rk45`` (piecewise constant in
+      time, or state kept between evaluations: its step collapses or replays them).
     """
     sensors, sim = scenario.sensors, scenario.sim
     if sensors.model != "noisy":
         return
     levels = resolve(sensors, sim.dt)
+    rates = [(group, lv.rate, lv.rate_key) for group, lv in levels.items()]
+    neighbours = resolve_neighbours(sensors, sim.dt)
+    if neighbours is not None:
+        rates.append(("neighbours", neighbours.rate, neighbours.rate_key))
     step_rate = 1.0 / sim.dt
-    for group, lv in levels.items():
-        if lv.rate > step_rate * (1.0 + RATE_TOLERANCE):
-            raise ValueError(f"{lv.rate_key}: the {group} rate ({lv.rate:g} Hz) must not exceed "
+    for group, rate, rate_key in rates:
+        if rate > step_rate * (1.0 + RATE_TOLERANCE):
+            raise ValueError(f"{rate_key}: the {group} rate ({rate:g} Hz) must not exceed "
                              f"1/sim.dt = {step_rate:g} Hz (a measurement faster than the "
                              f"integration step is never seen)")
         if sim.control == "sampled":
-            fast, slow = max(lv.rate, sim.control_rate), min(lv.rate, sim.control_rate)
+            fast, slow = max(rate, sim.control_rate), min(rate, sim.control_rate)
             if not _whole(fast / slow):
                 raise ValueError(
-                    f"{lv.rate_key}, sim.control_rate: with sampled control one of the {group} "
-                    f"rate ({lv.rate:g} Hz) and the control rate ({sim.control_rate:g} Hz) must "
+                    f"{rate_key}, sim.control_rate: with sampled control one of the {group} "
+                    f"rate ({rate:g} Hz) and the control rate ({sim.control_rate:g} Hz) must "
                     f"be a whole multiple of the other")
+    for group, lv in levels.items():
+        if (sim.control == "sampled" and lv.filter_time_constant > 0.0
+                and lv.rate > sim.control_rate * (1.0 + RATE_TOLERANCE)):
+            raise ValueError(f"{lv.rate_key}, sensors.{group}.filter_time_constant: with sampled "
+                             f"control a filtered group's rate ({lv.rate:g} Hz) must not exceed "
+                             f"sim.control_rate ({sim.control_rate:g} Hz): the digital filter "
+                             f"runs on the samples the controller reads")
         if lv.bias is not None and len(lv.bias) not in (1, scenario.formation.n):
             raise ValueError(f"sensors.{group}.bias: {len(lv.bias)} vectors given for "
                              f"formation.n = {scenario.formation.n} quads (give one vector for "
                              f"every quad or one per quad)")
-    if sim.integrator == "rk45" and any(max(lv.sigma) > 0.0 for lv in levels.values()):
-        raise ValueError("sim.integrator: rk45 cannot integrate sensor noise (held samples, "
-                         "piecewise constant in time: its step collapses); use rk4")
+    if sim.integrator == "rk45":
+        if any(max(lv.sigma) > 0.0 for lv in levels.values()) or (
+                neighbours is not None and neighbours.sigma > 0.0):
+            raise ValueError("sim.integrator: rk45 cannot integrate sensor noise (held samples, "
+                             "piecewise constant in time: its step collapses); use rk4")
+        if any(lv.filter_time_constant > 0.0 for lv in levels.values()):
+            raise ValueError("sim.integrator: rk45 cannot run a sensor filter (a digital filter "
+                             "keeps state between evaluations, which rk45 repeats); use rk4")
+        if any(f.kind == "sensor" for f in scenario.faults):
+            raise ValueError("sim.integrator: rk45 cannot run a sensor dropout (the held "
+                             "measurement is state kept between evaluations); use rk4")

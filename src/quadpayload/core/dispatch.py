@@ -46,6 +46,19 @@ def _sense(p, t, y, trig, work, meas, meas_trig):
     return impl
 
 
+def sensor_diagnostics(p, t, meas, meas_trig, work, out):
+    part_of(p).diagnostics_kernel()(p, t, meas, meas_trig, work, out)
+
+
+@overload(sensor_diagnostics, jit_options=_INLINED)
+def _sensor_diagnostics(p, t, meas, meas_trig, work, out):
+    fn = _part_of_type(p).diagnostics_kernel()
+
+    def impl(p, t, meas, meas_trig, work, out):
+        fn(p, t, meas, meas_trig, work, out)
+    return impl
+
+
 def passes_through(p):
     """True for a sensors or actuators part that hands its input on unchanged (the engine then
     uses the input itself, without a copy; a compile-time constant in the kernels)."""

@@ -9,6 +9,11 @@ is ``sigma * z_k + bias`` (N, 3), z_k standard normals of the group's stream
 a group's rate or sigma changes its own table and no other. A group without white noise holds
 one row, its bias.
 
+The neighbours' channel (``sensors.neighbours``) draws one error per sample, quad i and
+neighbour j, sigma * z from the stream ``sensors.neighbours``, and holds their mean over j per
+quad: the error of the mean offset its formation terms read, of standard deviation
+sigma / sqrt(N - 1).
+
 A table holds floor(t_final rate) + 1 rows of N x 3 float64: 24 N bytes per sample and group,
 and the attitude group's cos and sin tables twice that again (mocap, 3 quads, 120 s: 6 tables
 x 12001 rows x 72 B = 5.2 MB).
@@ -20,7 +25,7 @@ import math
 
 import numpy as np
 
-from quadpayload.config.sensing import GROUPS, ChannelLevels
+from quadpayload.config.sensing import GROUPS, ChannelLevels, NeighbourLevels
 from quadpayload.core import layout as L
 from quadpayload.core.numerics import kernel
 from quadpayload.core.streams import NormalStream
@@ -28,6 +33,7 @@ from quadpayload.core.streams import NormalStream
 # first state of each group in a quad's 12 (layout.py)
 OFFSETS = {"position": L.X, "attitude": L.PHI, "velocity": L.XD, "rates": L.PHID}
 BIAS_STREAM = "sensors.bias"
+NEIGHBOUR_STREAM = "sensors.neighbours"
 # the sample index is floor(t * rate * (1 + ROUND_UP)): a time on a sample boundary that
 # rounding puts a few ulps below it (k dt of a float step) falls in the sample it starts
 ROUND_UP = 1e-12
@@ -103,3 +109,30 @@ def table_bytes(levels: dict[str, ChannelLevels], n: int, t_final: float) -> int
     the cos and sin of the attitude errors."""
     rows = {g: n_samples(t_final, sample_scale(lv)) for g, lv in levels.items()}
     return BYTES_PER_VALUE * 3 * n * (sum(rows.values()) + 2 * rows["attitude"])
+
+
+def neighbour_scale(levels: NeighbourLevels | None) -> float:
+    """The neighbours' samples per second as the index multiplies them (0: one row)."""
+    if levels is None or levels.sigma == 0.0:
+        return 0.0
+    return levels.rate * (1.0 + ROUND_UP)
+
+
+def neighbour_table(seed: int, n: int, levels: NeighbourLevels | None,
+                    t_final: float) -> np.ndarray:
+    """The held errors of each quad's measured mean neighbour offset (rows, N, 3): the mean
+    over its N - 1 neighbours of sigma z, z standard normals (one row of zeros without the
+    channel or its noise)."""
+    scale = neighbour_scale(levels)
+    if scale == 0.0:
+        return np.zeros((1, n, 3))
+    rows = n_samples(t_final, scale)
+    z = NormalStream(seed, NEIGHBOUR_STREAM, 3 * n * (n - 1)).take(rows)
+    return z.reshape(rows, n, n - 1, 3).mean(axis=2) * levels.sigma
+
+
+def neighbour_bytes(levels: NeighbourLevels | None, n: int, t_final: float) -> int:
+    """Memory of the neighbours' table and of its draws [bytes] (for the run-size check)."""
+    scale = neighbour_scale(levels)
+    rows = n_samples(t_final, scale) if scale else 1
+    return BYTES_PER_VALUE * 3 * n * rows * n

@@ -74,6 +74,8 @@ class Part:
     params_type: ClassVar[type] = tuple
     label: ClassVar[str] = ""
     diagnostics: ClassVar[tuple[Diagnostic, ...]] = ()
+    # the keys that bound memory(): named when a run would not fit
+    memory_keys: ClassVar[tuple[str, ...]] = ("sim.t_final",)
     # parts outside the package are compiled without the on-disk cache by default: the cache
     # index pickles the parameter types by module name, which may not be importable later
     cacheable: ClassVar[bool | None] = None
@@ -96,12 +98,14 @@ class Part:
 
     def memory(self, scenario) -> int:
         """Bytes this part's parameters hold for a run of ``scenario`` beyond a few kB (e.g.
-        pre-generated noise), for the memory check before the run."""
+        pre-generated noise), for the memory check before the run; ``memory_keys`` names the
+        keys that bound them."""
         return 0
 
     def series(self, params, times: np.ndarray) -> dict[str, tuple]:
-        """Team-level quantities of this part at the log ``times`` (T,), computed after the run
-        from its parameters (e.g. the wind): name -> (dims, values, attrs) for the dataset."""
+        """Quantities of this part computed after the run from its parameters, for the dataset:
+        name -> (dims, values, attrs); at the log ``times`` (T,) (e.g. the wind) or of the run
+        (e.g. the sensors' biases)."""
         return {}
 
     @property
@@ -129,7 +133,13 @@ class Sensors(Part):
 
     ``y`` is the closed-loop state, ``trig`` the plant's attitude trig rows of it; the kernel
     writes the measured plant state (n_plant,) into ``meas`` and its attitude trig into
-    ``meas_trig``. A part with ``passthrough = True`` needs no kernel: the controller sees
+    ``meas_trig``. ``meas`` holds 3 N values after the plant state: a part that measures the
+    neighbours' relative positions writes there each quad's measured mean offset of its
+    neighbours (core/sensors.py, ``neighbour_block``). The kernel may keep state in its
+    work between calls (a held measurement, a filter); the engine calls it in time order.
+    ``diagnostics_kernel()(p, t, meas, meas_trig, work, out)`` fills ``out`` (N,
+    diagnostic_width) at a log row, right after ``sense`` at the same state: what the
+    controller saw. A part with ``passthrough = True`` needs no kernel: the controller sees
     ``y`` and ``trig`` themselves.
     """
 
@@ -139,6 +149,11 @@ class Sensors(Part):
     def sense_kernel(self):
         if self.passthrough:
             return _unused_sense
+        raise NotImplementedError
+
+    def diagnostics_kernel(self):
+        if not self.diagnostics:
+            return _no_sensor_diagnostics
         raise NotImplementedError
 
 
@@ -243,6 +258,11 @@ class Environment(Part):
 @kernel(inline="always")
 def _unused_sense(p, t, y, trig, work, meas, meas_trig):
     """Never called: the engine hands a pass-through part's input on itself."""
+
+
+@kernel(inline="always")
+def _no_sensor_diagnostics(p, t, meas, meas_trig, work, out):
+    """A sensors part that logs nothing."""
 
 
 @kernel(inline="always")

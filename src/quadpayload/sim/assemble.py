@@ -9,7 +9,8 @@ from the scenario; this module only composes them:
 
 The state vector is ``[plant (n_plant) | controller (n_z) | actuators (n_act)]`` (stages.py);
 the logged row of a quad is ``[u (4) | reference (NREF) | plant diagnostics | controller
-diagnostics | actuators diagnostics]``; :attr:`Assembly.columns` names its blocks.
+diagnostics | actuators diagnostics | sensors diagnostics]``; :attr:`Assembly.columns` names
+its blocks.
 """
 
 from __future__ import annotations
@@ -28,7 +29,8 @@ Loop = namedtuple("Loop", STAGES)
 # ref: (N, NREF) reference rows; u: inputs of a continuous evaluation; u_held, rate_held: the
 # held inputs and controller-state rates of sampled control; u_scratch, rate_scratch: an
 # evaluation whose outputs are not applied (logging between samples); stages, ytmp: RK4 stages
-# meas, meas_trig: the measured plant state and its trig, u_applied: the applied inputs (unused
+# meas, meas_trig: the measured plant state (and the 3 N values after it, stages.Sensors)
+# and its trig, u_applied: the applied inputs (unused
 # where the sensors or actuators pass their input through); act_rate_scratch: the actuators'
 # rates of an evaluation outside the integrator's stages (a log row of the RK45 path)
 LoopWork = namedtuple("LoopWork", [
@@ -36,10 +38,10 @@ LoopWork = namedtuple("LoopWork", [
     "meas_trig", "u_applied", "act_rate_scratch", *STAGES])
 # n: quads; n_plant: plant states; n_z: controller states; n_act: actuator states (after the
 # controller's); has_payload: the plant has payload position states after the quads'; d_plant,
-# d_ctrl, d_act: first log column of the plant's, the controller's and the actuators'
-# diagnostics; d_width: log columns per quad
+# d_ctrl, d_act, d_sens: first log column of the plant's, the controller's, the actuators' and
+# the sensors' diagnostics; d_width: log columns per quad
 Sizes = namedtuple("Sizes", ["n", "n_plant", "n_z", "n_act", "has_payload", "d_plant", "d_ctrl",
-                             "d_act", "d_width"])
+                             "d_act", "d_sens", "d_width"])
 
 D_U = 0                 # log columns of the applied inputs u1..u4
 D_REF = 4               # and of the reference row (layout R_*)
@@ -98,7 +100,7 @@ class Assembly:
         """(diagnostic, first column) of the logged per-quad row, in column order."""
         out = [(INPUT_DIAGNOSTIC, D_U)]
         col = D_STAGES
-        for stage in ("plant", "controller", "actuators"):
+        for stage in ("plant", "controller", "actuators", "sensors"):
             for d in self.parts[stage].diagnostics:
                 out.append((d, col))
                 col += d.width
@@ -112,7 +114,7 @@ class Assembly:
             ref=np.zeros((n, L.NREF)), u=np.zeros((n, 4)), u_held=np.zeros((n, 4)),
             u_scratch=np.zeros((n, 4)), rate_held=np.zeros(self.n_z),
             rate_scratch=np.zeros(self.n_z), stages=np.zeros((4, ny)), ytmp=np.zeros(ny),
-            meas=np.zeros(self.n_plant), meas_trig=np.zeros((n, TRIG_WIDTH)),
+            meas=np.zeros(self.n_plant + 3 * n), meas_trig=np.zeros((n, TRIG_WIDTH)),
             u_applied=np.zeros((n, 4)), act_rate_scratch=np.zeros(self.n_act),
             **{stage: self.parts[stage].work(s, ctx) for stage in STAGES})
 
@@ -160,8 +162,10 @@ def _assemble(s) -> Assembly:
         blocks.append(x0)
     d_ctrl = D_STAGES + plant.diagnostic_width
     d_act = d_ctrl + ctrl.diagnostic_width
+    d_sens = d_act + act.diagnostic_width
     sizes = Sizes(n=s.formation.n, n_plant=plant.n_states(s), n_z=ctrl.n_states(s),
                   n_act=act.n_states(s), has_payload=plant.has_payload, d_plant=D_STAGES,
-                  d_ctrl=d_ctrl, d_act=d_act, d_width=d_act + act.diagnostic_width)
+                  d_ctrl=d_ctrl, d_act=d_act, d_sens=d_sens,
+                  d_width=d_sens + parts["sensors"].diagnostic_width)
     return Assembly(loop=loop, sizes=sizes, y0=np.concatenate(blocks), parts=parts,
                     scenario=s, context=ctx)

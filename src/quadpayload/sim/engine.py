@@ -46,6 +46,7 @@ from quadpayload.core.dispatch import (
     plant_prepare,
     reference,
     sense,
+    sensor_diagnostics,
 )
 from quadpayload.core.numerics import kernel
 
@@ -198,8 +199,9 @@ def check_state(y, n, has_payload):
 @kernel(inline="always")
 def _write_log_row(t, y, u_cmd, u_applied, loop, work, sizes, log_t, log_y, log_diag, idx):
     """Log row ``idx`` at (t, y): states, applied inputs, reference, the plant's, the
-    controller's and the actuators' diagnostics. The controller and the actuators must have just
-    run at the same (t, y); ``u_cmd`` is the command the actuators got."""
+    controller's, the actuators' and the sensors' diagnostics. The sensors, the controller and
+    the actuators must have just run at the same (t, y); ``u_cmd`` is the command the actuators
+    got."""
     n = sizes.n
     pw = work.plant
     row = log_diag[idx]
@@ -211,7 +213,10 @@ def _write_log_row(t, y, u_cmd, u_applied, loop, work, sizes, log_t, log_y, log_
     if not passes_through(loop.actuators):
         off = sizes.n_plant + sizes.n_z
         actuator_diagnostics(loop.actuators, t, u_cmd, y[off: off + sizes.n_act],
-                             work.actuators, u_applied, row[:, sizes.d_act: sizes.d_width])
+                             work.actuators, u_applied, row[:, sizes.d_act: sizes.d_sens])
+    if not passes_through(loop.sensors):
+        sensor_diagnostics(loop.sensors, t, work.meas, work.meas_trig, work.sensors,
+                           row[:, sizes.d_sens: sizes.d_width])
     log_t[idx] = t
     for k in range(log_y.shape[1]):
         log_y[idx, k] = y[k]

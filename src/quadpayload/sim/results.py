@@ -60,8 +60,8 @@ class Result:
     wall_time_s: float
     theta_final: np.ndarray = field(default_factory=lambda: np.zeros(0))  # controller states
     columns: list = field(default_factory=list)   # (Diagnostic, first column) of a diag row
-    # team-level series: name -> (dims, values, attrs); one whose attrs name ``adds_to`` is an
-    # offset of that dataset variable (the dataset holds the sum, see dataset_content)
+    # the parts' quantities computed after the run (Part.series): name -> (dims, values,
+    # attrs), dataset variables as they are
     series: dict = field(default_factory=dict)
 
     def __post_init__(self):
@@ -234,14 +234,7 @@ def dataset_content(r: Result) -> tuple[dict, dict, dict]:
     s = r.scenario
     data["payload_position_d"] = (("time", "axis"), r.payload_position_d,
                                   {"units": "m", "long_name": "desired payload position"})
-    for name, (dims, values, var_attrs) in r.series.items():
-        # a series that names the logged variable it ``adds_to`` is an offset of it (the
-        # sensors' measurement error): the dataset holds the sum, what the controller saw
-        base = var_attrs.get("adds_to")
-        if base is not None:
-            values = data[base][1] + values
-            var_attrs = {k: v for k, v in var_attrs.items() if k != "adds_to"}
-        data[name] = (dims, values, var_attrs)
+    data.update(r.series)
     attrs = {
         "title": f"quadpayload run: {s.name}",
         "scenario_name": s.name,

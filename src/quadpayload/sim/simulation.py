@@ -24,7 +24,7 @@ def memory_estimate(s: Scenario) -> int:
     n_plant = parts["plant"].n_states(s)
     ny = n_plant + parts["controller"].n_states(s) + parts["actuators"].n_states(s)
     width = D_STAGES + sum(parts[k].diagnostic_width for k in ("plant", "controller",
-                                                               "actuators"))
+                                                               "actuators", "sensors"))
     logs = 8 * n_log_rows(s) * (1 + n_plant + n * width)
     dense = 8 * (2 * n) ** 2 if s.plant.force_mapping == "literal" else 0
     return 3 * logs + 8 * 8 * ny + dense + sum(p.memory(s) for p in parts.values())
@@ -66,14 +66,14 @@ def preflight(scenarios, what: str = "this run") -> None:
 
 
 def _largest_part_memory(s: Scenario) -> tuple[str, tuple[str, ...], int]:
-    """(name, keys, bytes) of the part of ``s`` whose parameters hold the most memory; a part
-    names the keys that bound them in ``memory_keys`` (default ``sim.t_final``)."""
+    """(name, keys, bytes) of the part of ``s`` whose parameters hold the most memory, with
+    the keys that bound them (``Part.memory_keys``)."""
     from quadpayload.sim.assemble import parts_of
 
     held = {part: part.memory(s) for part in parts_of(s).values()}
     part = max(held, key=held.get)
     return (f"the {part.stage} part {part.kind!r}",
-            tuple(getattr(part, "memory_keys", ("sim.t_final",))), held[part])
+            part.memory_keys, held[part])
 
 
 def n_log_rows(s: Scenario) -> int:

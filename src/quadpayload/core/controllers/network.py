@@ -55,6 +55,20 @@ def network_inputs(y, i, n, ref, e_pos, e_vel, e_sum, p, out):
     out[18] = 1.0
 
 
+@kernel(inline="always")
+def measured_formation_input(meas, block, i, n, ref, inv_scale_pos, out):
+    """The formation input of quad i (out[15:18]) from its measured mean neighbour offset
+    o_i = mean_j!=i (p_j - p_i) (meas[block + 3 i:], the sensors' relative channel) instead of
+    the measured positions: mean_j (e_j - e_i) = mean_j (p_d,j - p_d,i) - o_i."""
+    scale = inv_scale_pos / (n - 1)
+    for a in range(3):
+        total = 0.0
+        for j in range(n):
+            total += ref[j, L.R_POS + a]
+        desired = (total - n * ref[i, L.R_POS + a]) * scale
+        out[15 + a] = desired - meas[block + 3 * i + a] * inv_scale_pos
+
+
 @kernel()
 def hidden_preactivation(H_i, varpi, out):
     """H^T varpi of one quad (eq. 23 before the activation); H_i is (n, h), out (h,).

@@ -25,6 +25,7 @@ from quadpayload.core.controllers.network import (
     activate,
     hidden_preactivation,
     hidden_weights,
+    measured_formation_input,
     network_inputs,
     outputs_and_rates,
     rbf_activate,
@@ -53,6 +54,7 @@ from quadpayload.core.controllers.tracking import (
 )
 from quadpayload.core.numerics import kernel
 from quadpayload.core.plants.quadrotor import affine_terms
+from quadpayload.core.sensors import neighbour_block
 from quadpayload.core.stages import Controller, register
 
 
@@ -122,9 +124,11 @@ class NSMCConfig(SurfaceControllerConfig):
 NSMCParams = namedtuple("NSMCParams", [
     "surf", "quad", "H", "h", "gamma", "k_n", "adapt_sign", "printed_law", "inv_scale_pos",
     "inv_scale_vel", "inv_scale_ang", "inv_scale_rate", "residual", "rbf", "centre_norm2",
-    "inv_two_width2", "ext"])
+    "inv_two_width2", "ext", "neighbour_block"])
 # fres: the network's output in residual mode (the nominal model added gives fmodel)
 NSMCWork = namedtuple("NSMCWork", SURFACE_WORK_FIELDS + ("e_sum", "varpi", "sigma", "fres"))
+# neighbour_block (NSMCParams): where meas holds the measured neighbour offsets (-1: none;
+# core/sensors.py, neighbour_block)
 NETWORK = FORCE_ESTIMATES["network"]
 
 
@@ -144,6 +148,9 @@ def _control(p, t, meas, trig, ref, z, work, plant, plant_work, u, z_rate):
     # hidden layers of all quads first, so that the activation is one long loop
     for i in range(n):
         network_inputs(meas, i, n, ref[i], work.e_pos, work.e_vel, work.e_sum, p, work.varpi)
+        if p.neighbour_block >= 0:
+            measured_formation_input(meas, p.neighbour_block, i, n, ref, p.inv_scale_pos,
+                                     work.varpi)
         hidden_preactivation(p.H[i], work.varpi, work.sigma[i * h: (i + 1) * h])
         if p.rbf:
             rbf_activate(work.sigma[i * h: (i + 1) * h], work.varpi, p.centre_norm2,
@@ -240,7 +247,8 @@ class NSMC(Controller):
             inv_scale_rate=1.0 / sc.rate, residual=c.network.mode == "residual", rbf=rbf,
             centre_norm2=np.ascontiguousarray((H[0] ** 2).sum(axis=0)),
             inv_two_width2=1.0 / (2.0 * c.network.rbf_width ** 2),
-            ext=extension_params(scenario, self._n_weights(scenario)))
+            ext=extension_params(scenario, self._n_weights(scenario)),
+            neighbour_block=neighbour_block(scenario))
 
     def work(self, scenario, context):
         n = scenario.formation.n
