@@ -101,24 +101,57 @@ def run_sweep(plan: SweepPlan, out: str | Path, *, scheduler: Any = None,
               workers: int | None = None, chunk_size: int | None = None,
               max_chunks: int | None = None, progress: bool = True,
               plots: bool = True) -> SweepOutcome:
-    """Run (or continue) a sweep into folder ``out``.
-
-    Chunks of ``chunk_size`` consecutive run ids are simulated by :func:`run_chunk`, in this
-    process on ``workers`` threads (default: all cores), or, with ``scheduler`` (an address such
-    as ``tcp://host:8786``, or a ``dask.distributed.Client``), on a Dask cluster via
-    ``client.map``; each finished chunk is written atomically to ``out/chunks/``. Chunks already
-    there are skipped, so an interrupted sweep continues where it stopped. ``max_chunks`` stops
-    after that many new chunks (the table is then partial). When every chunk is done, writes
-    ``runs.parquet`` (sorted by run id), ``summary.csv`` and, with ``plots``, ``figures/*.png``.
-    """
+    """Run (or continue) a sweep into folder ``out`` (:func:`run_chunks` with
+    :func:`run_chunk`). When every chunk is done, writes ``runs.parquet`` (sorted by run id),
+    ``summary.csv`` and, with ``plots``, ``figures/*.png``."""
     start = _time.perf_counter()
+    done = run_chunks(plan, run_chunk, table_columns(plan), out, scheduler=scheduler,
+                      workers=workers, chunk_size=chunk_size, max_chunks=max_chunks,
+                      progress=progress)
+    files: dict[str, Path] = {}
+    summary = summarize(done.table)
+    figures: list[Path] = []
+    if done.complete:
+        files = write_finished(Path(out), done.table, summary)
+        if plots:
+            from quadpayload.viz.sweep_plots import write_sweep_figures
+
+            figures = write_sweep_figures(done.table, plan, Path(out) / "figures")
+    return SweepOutcome(table=done.table, summary=summary, files=files,
+                        chunks_run=done.chunks_run, chunks_skipped=done.chunks_skipped,
+                        wall_time_s=_time.perf_counter() - start, complete=done.complete,
+                        figures=figures)
+
+
+@dataclass
+class ChunksDone:
+    table: pd.DataFrame     # the rows of every chunk on disk, by run id
+    complete: bool          # every chunk is on disk
+    chunks_run: int
+    chunks_skipped: int
+
+
+def run_chunks(job, chunk_fn, columns: list[str], out: str | Path, *, scheduler: Any = None,
+               workers: int | None = None, chunk_size: int | None = None,
+               max_chunks: int | None = None, progress: bool = True) -> ChunksDone:
+    """Run (or continue) the runs of ``job`` (a sweep or a study plan: ``name``, ``n_runs``,
+    ``fingerprint()``, ``description()``) into folder ``out``, in chunks.
+
+    Chunks of ``chunk_size`` consecutive run ids are simulated by ``chunk_fn(job, run_ids,
+    threads)`` (a module-level function, so that it travels to Dask workers), in this process
+    on ``workers`` threads (default: all cores), or, with ``scheduler`` (an address such as
+    ``tcp://host:8786``, or a ``dask.distributed.Client``), on a Dask cluster via
+    ``client.map``; each finished chunk is written atomically to ``out/chunks/``. Chunks already
+    there are skipped, so an interrupted job continues where it stopped. ``max_chunks`` stops
+    after that many new chunks (the table is then partial).
+    """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     chunk_size = chunk_size or DEFAULT_CHUNK
     if chunk_size < 1:
         raise SweepError(f"chunk size must be >= 1, got {chunk_size}")
-    check_manifest(out, plan, chunk_size)
-    n = plan.n_runs
+    check_manifest(out, job, chunk_size)
+    n = job.n_runs
     chunks = [list(range(i, min(i + chunk_size, n))) for i in range(0, n, chunk_size)]
     set_aside_corrupt(out, chunks)
     todo = [i for i in range(len(chunks)) if not chunk_path(out, i).is_file()]
@@ -131,8 +164,7 @@ def run_sweep(plan: SweepPlan, out: str | Path, *, scheduler: Any = None,
     if progress:
         from tqdm.auto import tqdm
 
-        bar = tqdm(total=n, initial=done_before, unit="run", desc=plan.spec.name,
-                   dynamic_ncols=True)
+        bar = tqdm(total=n, initial=done_before, unit="run", desc=job.name, dynamic_ncols=True)
         bar.set_postfix(failed=0)
 
     def finished(index: int, df: pd.DataFrame) -> None:
@@ -146,29 +178,19 @@ def run_sweep(plan: SweepPlan, out: str | Path, *, scheduler: Any = None,
     try:
         if scheduler is None:
             for i in todo:
-                finished(i, run_chunk(plan, chunks[i], threads=workers))
+                finished(i, chunk_fn(job, chunks[i], threads=workers))
         else:
-            _run_dask(plan, chunks, todo, scheduler, workers, finished)
+            _run_dask(job, chunk_fn, chunks, todo, scheduler, workers, finished)
     finally:
         if bar is not None:
             bar.close()
-    table = read_table(out, plan, len(chunks))
+    table = read_table(out, columns, len(chunks))
     complete = all(chunk_path(out, i).is_file() for i in range(len(chunks)))
-    files: dict[str, Path] = {}
-    summary = summarize(table)
-    figures: list[Path] = []
-    if complete:
-        files = write_finished(out, table, summary)
-        if plots:
-            from quadpayload.viz.sweep_plots import write_sweep_figures
-
-            figures = write_sweep_figures(table, plan, out / "figures")
-    return SweepOutcome(table=table, summary=summary, files=files, chunks_run=len(todo),
-                        chunks_skipped=skipped, wall_time_s=_time.perf_counter() - start,
-                        complete=complete, figures=figures)
+    return ChunksDone(table=table, complete=complete, chunks_run=len(todo),
+                      chunks_skipped=skipped)
 
 
-def _run_dask(plan, chunks, todo, scheduler, workers, finished) -> None:
+def _run_dask(job, chunk_fn, chunks, todo, scheduler, workers, finished) -> None:
     from dask.distributed import Client, as_completed
 
     own = not isinstance(scheduler, Client)
@@ -177,9 +199,9 @@ def _run_dask(plan, chunks, todo, scheduler, workers, finished) -> None:
     except OSError as exc:
         raise SweepError(f"--scheduler {scheduler}: cannot connect: {exc}") from None
     try:
-        tag = f"quadpayload-sweep-{plan.fingerprint()}-{_time.time_ns()}"
-        [remote_plan] = client.scatter([plan], broadcast=True)
-        futures = client.map(run_chunk, [remote_plan] * len(todo), [chunks[i] for i in todo],
+        tag = f"quadpayload-{job.kind}-{job.fingerprint()}-{_time.time_ns()}"
+        [remote_job] = client.scatter([job], broadcast=True)
+        futures = client.map(chunk_fn, [remote_job] * len(todo), [chunks[i] for i in todo],
                              threads=workers, pure=False,
                              key=[f"{tag}-chunk-{i:05d}" for i in todo])
         index = {fut.key: i for fut, i in zip(futures, todo, strict=True)}

@@ -72,6 +72,16 @@ class SweepPlan:
     def n_runs(self) -> int:
         return self.n_samples * len(self.controllers)
 
+    kind = "sweep"
+
+    @property
+    def name(self) -> str:
+        return self.spec.name
+
+    def description(self) -> dict:
+        """The sweep file as validated (``sweep.yaml`` of its folder)."""
+        return self.spec.model_dump(mode="json")
+
     def fingerprint(self) -> str:
         text = json.dumps({"spec": self.spec.model_dump(mode="json"), "base": self.base},
                           sort_keys=True, default=str)

@@ -57,16 +57,18 @@ def chunk_path(out: Path, index: int) -> Path:
     return out / "chunks" / f"chunk-{index:05d}.parquet"
 
 
-def _manifest(plan: SweepPlan, chunk_size: int) -> dict:
-    return {"sweep": plan.spec.name, "fingerprint": plan.fingerprint(), "n_runs": plan.n_runs,
+def _manifest(job, chunk_size: int) -> dict:
+    return {"sweep": job.name, "fingerprint": job.fingerprint(), "n_runs": job.n_runs,
             "chunk_size": chunk_size}
 
 
-def check_manifest(out: Path, plan: SweepPlan, chunk_size: int) -> None:
-    """Write the folder's manifest, or refuse (SweepError) a folder that holds another sweep or
-    this one in chunks of another size."""
+def check_manifest(out: Path, job, chunk_size: int) -> None:
+    """Write the folder's manifest (``sweep.json``, and the job's description as
+    ``sweep.yaml``), or refuse (SweepError) a folder that holds another job or this one in
+    chunks of another size. ``job``: a sweep plan or a study plan (``name``, ``n_runs``,
+    ``fingerprint()``, ``description()``)."""
     path = out / "sweep.json"
-    want = _manifest(plan, chunk_size)
+    want = _manifest(job, chunk_size)
     if path.is_file():
         try:
             have = json.loads(path.read_text())
@@ -74,15 +76,14 @@ def check_manifest(out: Path, plan: SweepPlan, chunk_size: int) -> None:
             have = None
         if have != want:
             if isinstance(have, dict) and have.get("fingerprint") == want["fingerprint"]:
-                raise SweepError(f"{out}: holds this sweep in chunks of "
+                raise SweepError(f"{out}: holds this {job.kind} in chunks of "
                                  f"{have.get('chunk_size')} runs; resume with --chunk-size "
                                  f"{have.get('chunk_size')} or use a new --out")
-            raise SweepError(f"{out}: holds the results of a different sweep (or of this one "
-                             f"before it was edited); use a new --out or delete the folder")
+            raise SweepError(f"{out}: holds the results of a different {job.kind} (or of this "
+                             f"one before it was edited); use a new --out or delete the folder")
     else:
         atomic_write_text(path, json.dumps(want, indent=2) + "\n")
-        atomic_write_text(out / "sweep.yaml",
-                          yaml.safe_dump(plan.spec.model_dump(mode="json"), sort_keys=False))
+        atomic_write_text(out / "sweep.yaml", yaml.safe_dump(job.description(), sort_keys=False))
 
 
 def write_chunk(out: Path, index: int, df: pd.DataFrame) -> None:
@@ -110,13 +111,13 @@ def set_aside_corrupt(out: Path, chunks: list[list[int]]) -> list[int]:
     return bad
 
 
-def read_table(out: Path, plan: SweepPlan, n_chunks: int) -> pd.DataFrame:
-    """The rows of the chunks on disk, sorted by run id (an empty table of the sweep's columns
-    when there are none)."""
+def read_table(out: Path, columns: list[str], n_chunks: int) -> pd.DataFrame:
+    """The rows of the chunks on disk, sorted by run id (an empty table of ``columns`` when
+    there are none)."""
     parts = [pd.read_parquet(chunk_path(out, i)) for i in range(n_chunks)
              if chunk_path(out, i).is_file()]
     if not parts:
-        return pd.DataFrame(columns=table_columns(plan))
+        return pd.DataFrame(columns=columns)
     df = pd.concat(parts, ignore_index=True)
     return df.sort_values("run_id", kind="stable").reset_index(drop=True)
 
