@@ -212,3 +212,21 @@ def test_sweep_figures_compare_controllers(sweep_table):
     fig = sweep_plots.overview_figure(sweep_table)
     assert len(fig.get_axes()) == len(sweep_plots.PLOT_METRICS) + 1 and inside_canvas(fig)
     assert set(sweep_plots.METRIC_LABELS) >= set(SUMMARY_METRICS) | set(sweep_plots.PLOT_METRICS)
+
+
+@pytest.mark.parametrize("width_in", [3.1033, 3.1])  # 620.66 px (a fraction >= 0.5) and 620 px
+def test_a_png_keeps_its_rows_aligned_at_any_width(tmp_path, width_in):
+    # a vertical line drawn at 40 % of the width must be at the same column on every row: a
+    # wrong stride shears the image, moving it one pixel per row
+    from PIL import Image
+
+    from quadpayload.viz.style import new_figure, save_figure
+
+    fig = new_figure((width_in, 2.0))
+    fig.add_artist(__import__("matplotlib.lines", fromlist=["Line2D"]).Line2D(
+        [0.4, 0.4], [0.0, 1.0], transform=fig.transFigure, color="black", lw=2))
+    [path] = save_figure(fig, tmp_path / "line", ("png",))
+    image = np.asarray(Image.open(path).convert("L"))
+    assert image.shape == (400, int(width_in * 200))
+    dark = [int(np.argmin(row)) for row in image[5:-5]]
+    assert max(dark) - min(dark) <= 1

@@ -264,8 +264,12 @@ def _write_png(fig: Figure, path: Path, dpi: int) -> None:
 
     buf = io.BytesIO()
     fig.savefig(buf, format="raw", dpi=dpi)
-    width = int(round(fig.get_figwidth() * dpi))
-    height = len(buf.getvalue()) // (4 * width)
+    # Agg's canvas is the figure size in pixels truncated (RendererAgg takes int(w), int(h)):
+    # a rounded width would shear every row of a figure whose width has a fraction >= 0.5
+    width, height = int(fig.get_figwidth() * dpi), int(fig.get_figheight() * dpi)
+    if 4 * width * height != len(buf.getvalue()):
+        raise RuntimeError(f"the raw figure has {len(buf.getvalue())} bytes, not the "
+                           f"{width} x {height} x 4 of its size")
     image = Image.frombuffer("RGBA", (width, height), buf.getvalue(), "raw", "RGBA", 0, 1)
     image = image.convert("RGB").quantize(PNG_COLORS, method=Image.Quantize.FASTOCTREE)
     image.save(path, format="png", compress_level=6, dpi=(dpi, dpi))
