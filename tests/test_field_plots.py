@@ -23,7 +23,7 @@ CELLS = (
     ("trajectory", "figure-8", np.nan), ("trajectory", "circle", np.nan),
 )
 MEASURES = ("payload_rms_m", "payload_steady_m", "formation_rms_m", "min_separation_m",
-            "saturation_share", "energy_j", "chattering", "settle_time_s")
+            "saturation_share", "thrust_impulse_ns", "chattering", "settle_time_s")
 
 
 def _runs_table(seed: int = 3) -> pd.DataFrame:
@@ -153,7 +153,7 @@ def test_write_field_figures(runs, tmp_path):
     # rotor_fault has one level, trajectory and nominal no numeric level: no curves
     assert stems == sorted(["field-success", "field-dist-payload_rms_m",
                             "field-dist-formation_rms_m", "field-dist-saturation_share",
-                            "field-dist-energy_j", "field-degradation-payload_mass",
+                            "field-dist-thrust_impulse_ns", "field-degradation-payload_mass",
                             "field-degradation-wind"])
     assert len(written) == 3 * len(stems)
     assert all(p.exists() and p.stat().st_size > 0 for p in written)

@@ -1,4 +1,5 @@
-"""The package's layers import one way: config -> core -> sim -> viz -> study, sweep -> cli.
+"""The package's layers import one way: config -> core -> sim -> viz -> sweep -> study -> cli
+(the field study runs on the sweep machinery).
 
 Every import counts, the ones inside functions too (they are how the command line stays fast,
 not a way around the layering). ``core.builtin`` is loaded by name from ``config`` (a plug-in)."""
@@ -16,7 +17,7 @@ ALLOWED = {
     "core": {"config"},
     "sim": {"config", "core"},
     "viz": {"config", "core", "sim"},
-    "study": {"config", "core", "sim", "viz"},
+    "study": {"config", "core", "sim", "viz", "sweep"},
     "sweep": {"config", "core", "sim", "viz"},
     "cli": {"config", "core", "sim", "viz", "study", "sweep"},
 }

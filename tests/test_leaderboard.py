@@ -168,7 +168,7 @@ def test_unpaired_draws_are_refused_naming_the_cell():
                   ("wind", "strong", 8.0): {"A": A, "B": B[:4]}})
     with pytest.raises(ValueError, match=r"axis='wind' condition='strong'.*B lacks draws \[4\]"):
         check_paired(runs)
-    for report in (lambda: paired_differences(runs, "A", "energy_j"),
+    for report in (lambda: paired_differences(runs, "A", "thrust_impulse_ns"),
                    lambda: leaderboard(runs), lambda: overall(runs)):
         with pytest.raises(ValueError, match="not paired"):
             report()
@@ -187,7 +187,7 @@ def test_paired_tables_pass_the_check():
 
 def test_an_unknown_reference_is_refused():
     with pytest.raises(ValueError, match="reference controller 'Z'"):
-        paired_differences(_runs({("wind", "strong", 8.0): {"A": A}}), "Z", "energy_j")
+        paired_differences(_runs({("wind", "strong", 8.0): {"A": A}}), "Z", "thrust_impulse_ns")
 
 
 # --- the tables --------------------------------------------------------------------------
@@ -208,7 +208,7 @@ def test_leaderboard_rows_carry_counts_intervals_and_paired_differences():
     assert (row["success_low"], row["success_high"]) == wilson_interval(4, 5)
     assert row["payload_rms_m_median"] == 2.0
     assert (row["success_wins"], row["success_losses"]) == (2, 1)
-    assert row["payload_rms_m_diff"] == 1.0 and row["energy_j_diff"] == 2.0
+    assert row["payload_rms_m_diff"] == 1.0 and row["thrust_impulse_ns_diff"] == 2.0
     assert math.isnan(table.iloc[0]["payload_rms_m_diff"])
     assert table.iloc[5]["payload_rms_m_diff"] == 0.0 and table.iloc[3]["success_diff"] < 0
     assert math.isnan(row["level"]) and table.iloc[3]["level"] == 8.0
@@ -228,8 +228,8 @@ def test_overall_pools_every_cell_and_by_axis_orders_by_level():
 def test_an_empty_table_or_a_missing_measure_is_refused():
     with pytest.raises(ValueError, match="no runs"):
         leaderboard(_study().iloc[:0])
-    with pytest.raises(ValueError, match=r"lacks the columns \['energy_j'\]"):
-        leaderboard(_study().drop(columns="energy_j"))
+    with pytest.raises(ValueError, match=r"lacks the columns \['thrust_impulse_ns'\]"):
+        leaderboard(_study().drop(columns="thrust_impulse_ns"))
 
 
 def test_a_cell_with_two_levels_is_refused():

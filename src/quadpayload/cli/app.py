@@ -118,12 +118,13 @@ def _builtin_commands() -> list[Callable[[Any], None]]:
         run,
         scenarios,
         show,
+        study,
         sweep,
         view,
     )
 
     return [run.add_run, scenarios.add_scenarios, show.add_show, reproduce.add_reproduce,
-            plot.add_plot, export.add_export, sweep.add_sweep, keys.add_keys,
+            plot.add_plot, export.add_export, sweep.add_sweep, study.add_study, keys.add_keys,
             animate.add_animate, view.add_view]
 
 

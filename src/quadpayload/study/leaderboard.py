@@ -39,10 +39,10 @@ import numpy as np
 import pandas as pd
 from scipy.stats import binomtest
 
+from quadpayload.study.field_outcomes import MEASURES as OUTCOME_MEASURES
 from quadpayload.study.intervals import RESAMPLES, median_interval, wilson_interval
 
-MEASURES = ("payload_rms_m", "payload_steady_m", "formation_rms_m", "min_separation_m",
-            "saturation_share", "energy_j", "chattering", "settle_time_s")
+MEASURES = tuple(OUTCOME_MEASURES)
 CELL = ("axis", "condition")
 PAIR_KEY = ("axis", "condition", "draw")
 RANK_KEYS = ("success_rate", "payload_rms_m_median")

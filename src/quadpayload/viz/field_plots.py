@@ -60,18 +60,18 @@ MEASURE_LABELS = {
     "formation_rms_m": "formation RMS error [m]",
     "min_separation_m": "smallest quad-quad separation [m]",
     "saturation_share": "share of rotor commands saturated [-]",
-    "energy_j": "rotor energy [J]",
-    "chattering": "chattering: total variation of the inputs [N/s]",
+    "thrust_impulse_ns": "team thrust impulse, integral of sum u1 dt [N s]",
+    "chattering": "chattering: total variation of u2, u3 [N/s]",
     "settle_time_s": "settling time [s]",
 }
 # the short y label of each
 MEASURE_AXES = {
     "payload_rms_m": "RMS |e| [m]", "payload_steady_m": "steady |e| [m]",
     "formation_rms_m": "RMS error [m]", "min_separation_m": "distance [m]",
-    "saturation_share": "share [-]", "energy_j": "energy [J]", "chattering": "TV [N/s]",
+    "saturation_share": "share [-]", "thrust_impulse_ns": "impulse [N s]", "chattering": "TV [N/s]",
     "settle_time_s": "time [s]",
 }
-MAIN_MEASURES = ("payload_rms_m", "formation_rms_m", "saturation_share", "energy_j")
+MAIN_MEASURES = ("payload_rms_m", "formation_rms_m", "saturation_share", "thrust_impulse_ns")
 DEGRADATION_MEASURE = "payload_rms_m"
 MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*")
 # colours for study labels without a look; the yellow last, it is faint on white

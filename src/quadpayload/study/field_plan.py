@@ -1,0 +1,276 @@
+"""The plan of the field study (``quadpayload study field``): which controllers, under which
+conditions, how many repetitions, and the scenario of every run.
+
+A *cell* is one level of one condition axis (``wind: severe``); every controller runs in every
+cell ``repetitions`` times. Repetition r of cell c draws from
+``numpy.random.SeedSequence(seed, spawn_key=(c, r))`` — its ``sim.seed`` (sensor noise,
+turbulence, the network's fixed weights) and any random level (the time of a rotor fault) — so
+every controller of a cell meets the same draws (a paired comparison). Run id
+``k = (c * repetitions + r) * n_controllers + controller``; :meth:`FieldPlan.scenario` rebuilds
+run k alone (``quadpayload study field --show-run K``). docs/field-study.md.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from quadpayload.config.scenario import load_scenario, scenario_yaml
+from quadpayload.config.schema import Scenario
+
+# the field conditions every run starts from (docs/model.md): the cable plant, the 1 kg frame,
+# rotors with limits and lag, mocap sensing, moderate Dryden turbulence over a 2 m/s mean wind,
+# control sampled at 200 Hz
+FIELD = "field-nsmc"
+TILT = {"controller.tracking": "tilt", "controller.tilt.force_estimate": "network",
+        "controller.network.mode": "residual"}
+SMOOTH = {"reference.smooth_start": 5.0}
+
+
+@dataclass(frozen=True)
+class StudyController:
+    """One contestant: a label, the shipped scenario it starts from and its overrides."""
+
+    label: str
+    base: str
+    overrides: dict
+    description: str
+
+
+# every controller that applies to the cable plant, in its recommended configuration
+# (docs/controllers.md, docs/baselines.md)
+CONTROLLERS = (
+    StudyController("nsmc", "field-nsmc", {}, "the paper's NSMC (eqs. 23-27, R12-R14)"),
+    StudyController("nsmc-tilt", "field-nsmc", TILT,
+                    "NSMC, residual network, tilt feed-forward with the network's force"),
+    StudyController("nsmc-tilt-integral", "field-nsmc",
+                    {**TILT, "controller.surface": "integral", "controller.lambda": 1.0},
+                    "NSMC, residual network, tilt, integral surfaces (lambda = 1)"),
+    StudyController("smc-known", "field-smc-known", {}, "the paper's SMC, known dynamics"),
+    StudyController("smc-unknown", "field-smc-unknown", {},
+                    "the paper's SMC, unknown dynamics"),
+    StudyController("smc-unknown-integral", "field-smc-unknown",
+                    {"controller.surface": "integral"},
+                    "SMC, unknown dynamics, integral surfaces"),
+    StudyController("smc-unknown-st", "field-smc-unknown",
+                    {"controller.switching": "super_twisting"},
+                    "SMC, unknown dynamics, super-twisting switching"),
+    StudyController("geometric", FIELD, {"controller.kind": "geometric", **SMOOTH,
+                                         "controller.payload_integral": True},
+                    "cooperative geometric control with a payload integral, 5 s smooth start"),
+    StudyController("pid", FIELD, {"controller.kind": "pid", **SMOOTH},
+                    "cascaded PID, 5 s smooth start"),
+)
+REFERENCE = "nsmc"          # the paired differences are against the paper's NSMC
+
+
+@dataclass(frozen=True)
+class Level:
+    """One level of a condition axis: its name, numeric value (NaN: none) and overrides; a
+    ``fault_window`` (s) draws a rotor fault's time uniformly in it per repetition."""
+
+    name: str
+    value: float
+    overrides: dict
+    fault_window: tuple[float, float] | None = None
+
+
+WIND_LEVELS = ("none", "light", "moderate", "severe")
+AXIS_NAMES = ("nominal", "payload_mass", "mismatch", "wind", "sensing", "rotor_fault", "n_quads",
+              "trajectory")
+
+
+def _wind(intensity: str) -> dict:
+    if intensity == "none":   # still air, on the same part (no other compiled loop)
+        return {"environment.wind.mean": [0.0, 0.0, 0.0],
+                "environment.wind.turbulence": "none"}
+    return {"environment.wind.mean": [2.0, 0.0, 0.0], "environment.wind.turbulence": "dryden",
+            "environment.wind.intensity": intensity}
+
+
+def _sensing(preset: str) -> dict:
+    # the perfect preset on the noisy part: the true state, through the same compiled loop
+    return {"sensors.preset": preset, "sensors.model": "noisy"}
+
+
+def _circle() -> dict:
+    return {"leader": {"kind": "circle", "center": [0.0, 0.0], "altitude": 8.0, "radius": 6.0,
+                       "angular_rate": 0.15}}
+
+
+def _waypoints(t_final: float) -> dict:
+    # a square of 8 m sides at 8 m height, a stop at every corner
+    leg = max(t_final / 5.0, 4.0)
+    corners = [[8.0, 0.0, 8.0], [8.0, 8.0, 8.0], [0.0, 8.0, 8.0], [0.0, 0.0, 8.0]]
+    points = [{"t": 0.0, "position": [0.0, 0.0, 8.0]}]
+    points += [{"t": leg * (k + 1), "position": c} for k, c in enumerate(corners)]
+    return {"leader": {"kind": "waypoints", "points": points}}
+
+
+def axes(t_final: float, nominal: Scenario) -> dict[str, tuple[Level, ...]]:
+    """The condition axes and their levels, each varying one thing from the field conditions
+    (``nominal``: the field scenario). The payload masses are totals; the mismatch scales the
+    controllers' nominal mass and inertias."""
+    q = nominal.quadrotor
+
+    def mismatch(factor: float) -> dict:
+        return {"controller.nominal.mass": q.mass * factor,
+                "controller.nominal.ix": q.ix * factor, "controller.nominal.iy": q.iy * factor,
+                "controller.nominal.iz": q.iz * factor}
+
+    fault_at = (0.25 * t_final, 0.75 * t_final)
+    return {
+        "nominal": (Level("field", float("nan"), {}),),
+        "payload_mass": tuple(Level(f"{m:g} kg", m, {"payload.mass": m})
+                              for m in (0.2, 0.5, 1.0, 1.5)),
+        "mismatch": (Level("-30 %", -0.3, mismatch(0.7)), Level("+30 %", 0.3, mismatch(1.3))),
+        "wind": tuple(Level(w, float(i), _wind(w)) for i, w in enumerate(WIND_LEVELS)),
+        "sensing": tuple(Level(p, float(i), _sensing(p))
+                         for i, p in enumerate(("perfect", "mocap", "gps"))),
+        "rotor_fault": (Level("60 %", 0.6, {}, fault_window=fault_at),),
+        "n_quads": tuple(Level(f"N = {n}", float(n), {"formation.n": n}) for n in (3, 4, 6)),
+        "trajectory": (Level("ramp", float("nan"), {}),
+                       Level("circle", float("nan"), _circle()),
+                       Level("waypoints", float("nan"), _waypoints(t_final))),
+    }
+
+
+@dataclass(frozen=True)
+class Size:
+    """How big a study is: repetitions per cell and the run length [s]."""
+
+    repetitions: int
+    t_final: float
+
+
+# small: 21 cells x 9 controllers x 3 = 567 runs (minutes on 2 cores); standard: 3780 runs
+# of 120 s (under an hour); full: 18 900 runs (a Dask cluster); docs/field-study.md
+SIZES = {
+    "small": Size(repetitions=3, t_final=60.0),
+    "standard": Size(repetitions=20, t_final=120.0),
+    "full": Size(repetitions=100, t_final=120.0),
+}
+
+
+@dataclass(frozen=True)
+class Cell:
+    axis: str
+    level: Level
+
+
+@dataclass
+class FieldPlan:
+    """A field study's runs (picklable plain data, so it travels to Dask workers)."""
+
+    size: str
+    seed: int
+    controllers: tuple[StudyController, ...]
+    cells: tuple[Cell, ...]
+    repetitions: int
+    t_final: float
+
+    kind = "study"
+
+    @property
+    def name(self) -> str:
+        return f"field-{self.size}"
+
+    @property
+    def n_runs(self) -> int:
+        return len(self.cells) * self.repetitions * len(self.controllers)
+
+    def description(self) -> dict:
+        return {"study": "field", "size": self.size, "seed": self.seed,
+                "repetitions": self.repetitions, "t_final": self.t_final,
+                "controllers": {c.label: {"base": c.base, "overrides": c.overrides}
+                                for c in self.controllers},
+                "cells": [{"axis": c.axis, "level": c.level.name,
+                           "overrides": c.level.overrides} for c in self.cells]}
+
+    def cli_options(self) -> str:
+        """The ``quadpayload study field`` options that give this plan (and its run ids)."""
+        options = [f"--size {self.size}", f"--seed {self.seed}"]
+        labels = [c.label for c in self.controllers]
+        if labels != [c.label for c in CONTROLLERS]:
+            options.append(f"--controllers {','.join(labels)}")
+        axes_run = list(dict.fromkeys(c.axis for c in self.cells))
+        if axes_run != list(AXIS_NAMES):
+            options.append(f"--axes {','.join(axes_run)}")
+        return " ".join(options)
+
+    def fingerprint(self) -> str:
+        text = json.dumps(self.description(), sort_keys=True, default=str)
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+    def locate(self, k: int) -> tuple[int, int, StudyController]:
+        """(cell index, repetition, controller) of run k."""
+        if not 0 <= k < self.n_runs:
+            raise IndexError(f"run {k} is not a run of this study (0..{self.n_runs - 1})")
+        sample, c = divmod(k, len(self.controllers))
+        cell, rep = divmod(sample, self.repetitions)
+        return cell, rep, self.controllers[c]
+
+    def draw(self, cell: int, rep: int) -> tuple[int, dict]:
+        """The seed and the random overrides of repetition ``rep`` of cell ``cell`` (the same
+        for every controller)."""
+        sequence = np.random.SeedSequence(self.seed, spawn_key=(cell, rep))
+        seed = int(sequence.generate_state(1)[0])
+        rng = np.random.default_rng(sequence)
+        level = self.cells[cell].level
+        extra: dict[str, Any] = {}
+        if level.fault_window is not None:
+            n = self.cells[cell].level.overrides.get("formation.n", 3)
+            extra["faults"] = [{"kind": "rotor", "quad": int(rng.integers(1, n + 1)),
+                                "rotor": int(rng.integers(1, 5)), "efficiency": level.value,
+                                "at": float(rng.uniform(*level.fault_window))}]
+        return seed, extra
+
+    def overrides(self, k: int) -> tuple[StudyController, Cell, int, dict]:
+        """Run k's controller, cell, repetition and scenario overrides (on its base)."""
+        c, rep, controller = self.locate(k)
+        seed, extra = self.draw(c, rep)
+        cell = self.cells[c]
+        over = {**controller.overrides, **cell.level.overrides, **extra,
+                "sim.t_final": self.t_final, "sim.seed": seed,
+                "name": f"{self.name}-run{k:05d}",
+                "description": f"run {k} of the {self.name} study: {controller.label}, "
+                               f"{cell.axis} {cell.level.name}, repetition {rep}"}
+        return controller, cell, rep, over
+
+    def scenario(self, k: int) -> Scenario:
+        """The validated scenario of run k."""
+        controller, _, _, over = self.overrides(k)
+        return load_scenario(controller.base, over)
+
+    def show_run(self, k: int) -> str:
+        """Run k's fully resolved scenario as YAML (loadable by ``quadpayload run``)."""
+        return scenario_yaml(self.scenario(k))
+
+
+def plan_field(size: str = "small", seed: int = 1, *,
+               controllers: tuple[str, ...] | None = None,
+               axes_kept: tuple[str, ...] | None = None, repetitions: int | None = None,
+               t_final: float | None = None) -> FieldPlan:
+    """The plan of a field study of ``size`` (:data:`SIZES`). ``controllers`` picks labels of
+    :data:`CONTROLLERS` (default: every one), ``axes_kept`` condition axes (default: every
+    one); ``repetitions`` and ``t_final`` replace the size's."""
+    spec = SIZES[size]
+    known = {c.label: c for c in CONTROLLERS}
+    unknown = [c for c in controllers or () if c not in known]
+    if unknown:
+        raise ValueError(f"--controllers: unknown {', '.join(unknown)}; allowed: "
+                         f"{', '.join(known)}")
+    picked = tuple(known[c] for c in controllers) if controllers else CONTROLLERS
+    t_final = float(t_final or spec.t_final)
+    levels = axes(t_final, load_scenario(FIELD))
+    unknown = [a for a in axes_kept or () if a not in levels]
+    if unknown:
+        raise ValueError(f"--axes: unknown {', '.join(unknown)}; allowed: {', '.join(levels)}")
+    cells = tuple(Cell(axis, level) for axis, group in levels.items()
+                  if axes_kept is None or axis in axes_kept for level in group)
+    return FieldPlan(size=size, seed=seed, controllers=picked, cells=cells,
+                     repetitions=int(repetitions or spec.repetitions), t_final=t_final)

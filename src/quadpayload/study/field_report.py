@@ -1,0 +1,173 @@
+"""The field study's report as a :class:`~quadpayload.study.document.Document`: the setup, the
+findings stated as claims with their numbers (the best controller, where the paper's NSMC is
+better and where it is not, where every controller fails), the overall leaderboard, one table
+per condition axis, the worst run of each controller with the command that replays it, and the
+figures. Every number comes from the study's runs table."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from pathlib import Path
+
+import pandas as pd
+
+from quadpayload.study.document import BAD, GOOD, Document, Figure, Paragraph, Section, Table
+from quadpayload.study.field_outcomes import (
+    MEASURES,
+    SAFETY_DISTANCE_M,
+    SUCCESS_PAYLOAD_RMS_M,
+    windows,
+)
+from quadpayload.study.field_plan import FieldPlan
+
+TITLE = "Field study: which controller carries the payload, and how reliably"
+PAGE_TITLE = "quadpayload field study"
+
+
+def _number(value: float, digits: int = 3) -> str:
+    return "–" if value is None or not math.isfinite(value) else f"{value:.{digits}g}"
+
+
+def _rate(row) -> str:
+    return (f"{row['successes']}/{row['runs']} = {row['success_rate']:.0%} "
+            f"[{row['success_low']:.0%}, {row['success_high']:.0%}]")
+
+
+def _median(row, measure: str) -> str:
+    m = row[f"{measure}_median"]
+    if not math.isfinite(m):
+        return "–"
+    return (f"{_number(m)} [{_number(row[f'{measure}_low'])}, "
+            f"{_number(row[f'{measure}_high'])}]")
+
+
+def _setup(plan: FieldPlan, runs: pd.DataFrame) -> Section:
+    transient, steady = windows(plan.t_final)
+    axes = list(dict.fromkeys(runs["axis"]))
+    text = (f"{plan.n_runs} runs: {len(plan.controllers)} controllers × {len(plan.cells)} cells "
+            f"({len(axes)} condition axes) × {plan.repetitions} repetitions, {plan.t_final:g} s "
+            f"each, seed {plan.seed}. Every run starts from the field conditions of "
+            f"`field-nsmc` (the cable plant, the 1 kg frame, rotors with limits and lag, mocap "
+            f"sensing, moderate Dryden turbulence over a 2 m/s mean wind, control at 200 Hz) and "
+            f"varies one axis. Repetition r of a cell gives every controller the same draws "
+            f"(sensor noise, turbulence, the time of a rotor fault): the comparison is paired.")
+    rule = (f"A run succeeds when it completes, the payload's RMS position error after the "
+            f"transient (the first {transient:g} s) is at most {SUCCESS_PAYLOAD_RMS_M:g} m, and no "
+            f"two quads come closer than {SAFETY_DISTANCE_M:g} m after it; the steady window is "
+            f"the last {plan.t_final - steady:g} s. Rates carry 95 % Wilson intervals, medians "
+            f"95 % bootstrap intervals (docs/field-study.md).")
+    contestants = Table(("controller", "configuration"),
+                        [(c.label, c.description) for c in plan.controllers])
+    return Section("Setup", [Paragraph(text), Paragraph(rule), contestants])
+
+
+def _overall_table(overall: pd.DataFrame) -> Table:
+    header = ("rank", "tier", "controller", "success (95 % CI)", "payload RMS [m]",
+              "formation RMS [m]", "min separation [m]", "rotor saturation", "chattering [N/s]")
+    rows, tones = [], []
+    for _, r in overall.iterrows():
+        rows.append((str(r["rank"]), str(r["tier"]), r["controller"], _rate(r),
+                     _median(r, "payload_rms_m"), _median(r, "formation_rms_m"),
+                     _median(r, "min_separation_m"), _median(r, "saturation_share"),
+                     _median(r, "chattering")))
+        tone = GOOD if r["rank"] == 1 else (BAD if r["successes"] == 0 else "")
+        tones.append(("", "", "", tone, "", "", "", "", ""))
+    return Table(header, rows, tones)
+
+
+def findings(plan: FieldPlan, runs: pd.DataFrame, board: pd.DataFrame,
+             overall: pd.DataFrame, reference: str | None) -> list[str]:
+    """The study's findings as sentences with their numbers."""
+    out = []
+    best = overall.iloc[0]
+    out.append(f"Overall, **{best['controller']}** ranks first: success {_rate(best)}; "
+               f"median payload RMS {_number(best['payload_rms_m_median'])} m.")
+    cells = board.groupby(["axis", "condition"], sort=False)
+    failing = [f"{a} {c}" for (a, c), g in cells if g["successes"].sum() == 0]
+    if failing:
+        out.append(f"Every controller fails in {len(failing)} of {cells.ngroups} cells: "
+                   f"{', '.join(failing)}.")
+    else:
+        out.append(f"In every one of the {cells.ngroups} cells at least one controller "
+                   f"succeeds at least once.")
+    if reference is not None:
+        ref = overall[overall["controller"] == reference].iloc[0]
+        out.append(f"The paper's NSMC ({reference}): success {_rate(ref)}, rank "
+                   f"{ref['rank']} of {len(overall)}.")
+        mine = board[board["controller"] != reference]
+        better = mine[mine["payload_rms_m_diff_high"] < 0.0]
+        worse = mine[mine["payload_rms_m_diff_low"] > 0.0]
+        for label, own in mine.groupby("controller", sort=False):
+            b = better[better["controller"] == label]
+            w = worse[worse["controller"] == label]
+            out.append(f"{label} against the paper's NSMC, paired by draw: its payload RMS "
+                       f"is lower in {len(b)} cells and higher in {len(w)} of {len(own)} "
+                       f"(95 % intervals of the median paired difference excluding 0).")
+        ref_rows = board[board["controller"] == reference]
+        top = ref_rows[ref_rows["rank"] == 1]
+        out.append("Cells where the paper's NSMC ranks first: "
+                   + (", ".join(f"{a} {c}" for a, c in zip(top["axis"], top["condition"],
+                                                            strict=True)) or "none") + ".")
+    return out
+
+
+def _axis_section(axis: str, board: pd.DataFrame) -> Section:
+    own = board[board["axis"] == axis]
+    conditions = list(dict.fromkeys(own["condition"]))
+    header = ("controller", *(f"{c}: success" for c in conditions),
+              *(f"{c}: payload RMS [m]" for c in conditions))
+    rows = []
+    for label, g in own.groupby("controller", sort=False):
+        by = {r["condition"]: r for _, r in g.iterrows()}
+        rows.append((label,
+                     *(f"{by[c]['successes']}/{by[c]['runs']}" for c in conditions),
+                     *(_number(by[c]["payload_rms_m_median"]) for c in conditions)))
+    return Section(f"Axis: {axis}", [Table(header, rows)])
+
+
+def _worst(plan: FieldPlan, worst: pd.DataFrame) -> Section:
+    rows = []
+    for _, r in worst.iterrows():
+        what = (r["message"] if r["status"] != "completed"
+                else f"payload RMS {_number(r['payload_rms_m'])} m")
+        rows.append((r["controller"], f"{r['axis']} {r['condition']}, draw {r['draw']}", what,
+                     f"`quadpayload study field {plan.cli_options()} "
+                     f"--show-run {r['run_id']}`"))
+    return Section("Worst run of each controller", [
+        Paragraph("A diverged run first (the earliest), else the largest payload RMS error. "
+                  "`--show-run K` prints the run's scenario, which `quadpayload run` replays."),
+        Table(("controller", "cell", "outcome", "replay"), rows)])
+
+
+def build_field_report(plan: FieldPlan, runs: pd.DataFrame, tables: dict[str, pd.DataFrame],
+                       figures: Sequence[Path]) -> Document:
+    """The report of a finished field study (``tables`` from :func:`field_files.tables`)."""
+    from quadpayload.study.field import reference_of
+
+    reference = reference_of(plan)
+    board, overall = tables["leaderboard"], tables["overall"]
+    claims = findings(plan, runs, board, overall, reference)
+    sections = [
+        _setup(plan, runs),
+        Section("Findings", [Table(("finding",), [(c,) for c in claims])]),
+        Section("Leaderboard", [Paragraph(
+            "Every cell pooled; ranked by success rate, then by median payload RMS error; a "
+            "tier groups the controllers whose success intervals do not separate. Medians over "
+            "the completed runs with their 95 % intervals."), _overall_table(overall)]),
+        Section("By condition", [], [_axis_section(a, board)
+                                     for a in dict.fromkeys(board["axis"])]),
+        _worst(plan, tables["worst"]),
+        Section("Figures", [Figure(str(p).replace("\\", "/"), _caption(p)) for p in figures
+                            if str(p).endswith(".png")]),
+        Section("Measures", [Table(("measure", "unit", "definition"),
+                                   [(m, u, d) for m, (u, d) in MEASURES.items()])]),
+    ]
+    return Document(TITLE, [Paragraph(
+        "A Monte Carlo study the paper did not run: every controller of the package under the "
+        "same field conditions, one condition axis varied at a time.")], sections)
+
+
+def _caption(path: Path) -> str:
+    stem = Path(path).stem.replace("_", " ").replace("-", " ")
+    return stem[:1].upper() + stem[1:]

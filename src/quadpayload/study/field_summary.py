@@ -1,0 +1,71 @@
+"""The field study's overall leaderboard in short form: as text (``quadpayload study field``
+prints it) and as the README's Markdown block.
+
+``python -m quadpayload.study.field_summary STUDY_DIR [--check] [--readme README.md]``
+rewrites the block between ``<!-- field:start -->`` / ``<!-- field:end -->`` of the README from
+the study's ``overall.csv``, or with ``--check`` exits 1 when it is out of date.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+import pandas as pd
+
+from quadpayload.study.document import Table
+from quadpayload.study.render import markdown_blocks, update_block
+
+BLOCK = "field"
+HEADER = ("rank", "controller", "success", "95 % CI", "median payload RMS [m]",
+          "median min separation [m]", "median rotor saturation")
+
+
+def _g(value: float, digits: int = 3) -> str:
+    return "–" if not math.isfinite(value) else f"{value:.{digits}g}"
+
+
+def leaderboard_rows(overall: pd.DataFrame) -> list[tuple[str, ...]]:
+    """One row per controller of a ranked overall table (``overall.csv``)."""
+    return [(str(r["rank"]), r["controller"], f"{int(r['successes'])}/{int(r['runs'])}",
+             f"{r['success_low']:.0%}–{r['success_high']:.0%}",
+             _g(r["payload_rms_m_median"]), _g(r["min_separation_m_median"]),
+             _g(r["saturation_share_median"], 2)) for _, r in overall.iterrows()]
+
+
+def leaderboard_text(overall: pd.DataFrame) -> str:
+    """The ranked overall table as aligned text."""
+    rows = [HEADER, *leaderboard_rows(overall)]
+    widths = [max(len(r[k]) for r in rows) for k in range(len(HEADER))]
+    return "\n".join("  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)).rstrip()
+                     for r in rows)
+
+
+def leaderboard_markdown(overall: pd.DataFrame) -> str:
+    """The ranked overall table as the README's Markdown table."""
+    return markdown_blocks([Table(HEADER, leaderboard_rows(overall))])
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m quadpayload.study.field_summary",
+                                description="rewrite the README's field-study leaderboard from "
+                                            "a study's overall.csv")
+    p.add_argument("study", type=Path, metavar="STUDY_DIR",
+                   help="the output folder of `quadpayload study field`")
+    p.add_argument("--readme", type=Path, default=Path("README.md"), help="default: README.md")
+    p.add_argument("--check", action="store_true",
+                   help="only check that the block is current (exit 1 if not)")
+    args = p.parse_args(argv)
+    try:
+        overall = pd.read_csv(args.study / "overall.csv")
+    except OSError as exc:
+        print(f"{args.study}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
+    return update_block(args.readme, BLOCK, leaderboard_markdown(overall), check=args.check)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,146 @@
+"""The field study (``quadpayload study field``): its plan and paired draws, the outcome
+measures, the run end to end and its resumption, the command line, the README's leaderboard."""
+
+from __future__ import annotations
+
+import math
+import re
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from quadpayload import load_scenario
+from quadpayload.study.field import run_field_study
+from quadpayload.study.field_outcomes import settle_time, windows
+from quadpayload.study.field_plan import AXIS_NAMES, CONTROLLERS, FIELD, axes, plan_field
+from quadpayload.study.field_summary import BLOCK, leaderboard_markdown
+from quadpayload.study.render import markers
+
+DATA = Path(__file__).parent / "data"
+README = Path(__file__).resolve().parents[1] / "README.md"
+# a short study on loops the default suite compiles anyway (the field SMC and NSMC)
+TINY = {"controllers": ("nsmc", "smc-unknown"), "axes_kept": ("nominal", "rotor_fault"),
+        "repetitions": 2, "t_final": 3.0}
+
+
+# --- the plan -----------------------------------------------------------------------------------
+
+def test_every_controller_meets_the_same_draws_in_a_cell():
+    plan = plan_field("small", controllers=("nsmc", "geometric", "pid"),
+                      axes_kept=("rotor_fault", "wind"))
+    by_draw: dict[tuple, set] = {}
+    for k in range(plan.n_runs):
+        controller, cell, rep, over = plan.overrides(k)
+        drawn = (over["sim.seed"], repr(over.get("faults")))
+        by_draw.setdefault((cell.axis, cell.level.name, rep), set()).add(drawn)
+    assert all(len(v) == 1 for v in by_draw.values())   # one draw per (cell, repetition)
+    seeds = [next(iter(v))[0] for v in by_draw.values()]
+    assert len(set(seeds)) == len(seeds)                  # and a new one for every other
+    faulted = [k for k in range(plan.n_runs) if plan.overrides(k)[1].axis == "rotor_fault"]
+    lo, hi = axes(plan.t_final, load_scenario(FIELD))["rotor_fault"][0].fault_window
+    for k in faulted:
+        [fault] = plan.overrides(k)[3]["faults"]
+        assert lo <= fault["at"] <= hi and fault["efficiency"] == 0.6
+
+
+def test_run_ids_locate_and_replay_their_scenario():
+    plan = plan_field("small")
+    assert plan.n_runs == len(plan.cells) * 3 * len(CONTROLLERS) == 567
+    assert list(dict.fromkeys(c.axis for c in plan.cells)) == list(AXIS_NAMES)
+    k = 7 * plan.repetitions * len(CONTROLLERS) + 2 * len(CONTROLLERS) + 4
+    cell, rep, controller = plan.locate(k)
+    assert (cell, rep, controller.label) == (7, 2, CONTROLLERS[4].label)
+    replayed = load_scenario(__import__("yaml").safe_load(plan.show_run(k)))
+    assert replayed.sim.seed == plan.scenario(k).sim.seed
+    assert replayed.controller.kind == plan.scenario(k).controller.kind
+    with pytest.raises(IndexError):
+        plan.locate(plan.n_runs)
+
+
+def test_every_run_of_the_plan_is_a_valid_scenario():
+    plan = plan_field("small", repetitions=1)
+    for k in range(plan.n_runs):
+        plan.scenario(k)
+
+
+# --- the measures -------------------------------------------------------------------------------
+
+def test_the_settling_time_is_where_the_error_stays_within_the_bound():
+    t = np.arange(10.0)
+    assert settle_time(t, np.array([5, 4, 3, 0.4, 0.6, 0.3, 0.2, 0.1, 0.1, 0.1]), 0.5) == 5.0
+    assert settle_time(t, np.full(10, 0.1), 0.5) == 0.0
+    assert math.isnan(settle_time(t, np.linspace(0.0, 1.0, 10), 0.5))
+    assert windows(60.0) == (20.0, 40.0)
+
+
+# --- end to end ---------------------------------------------------------------------------------
+
+def test_a_study_killed_and_resumed_gives_the_same_leaderboard(tmp_path):
+    plan = plan_field("small", **TINY)
+    whole = run_field_study(plan, tmp_path / "whole", chunk_size=2, progress=False)
+    assert whole.complete and len(whole.runs) == plan.n_runs == 8
+    for name in ("runs.parquet", "leaderboard.csv", "overall.csv", "worst.csv", "report.md",
+                 "report.html", "figures/field-success.png"):
+        assert (tmp_path / "whole" / name).stat().st_size > 0, name
+    first = run_field_study(plan, tmp_path / "resumed", chunk_size=2, max_chunks=1,
+                            progress=False)
+    assert not first.complete and not (tmp_path / "resumed" / "leaderboard.csv").exists()
+    again = run_field_study(plan, tmp_path / "resumed", chunk_size=2, progress=False)
+    assert again.complete and again.chunks_skipped == 1
+    for name in ("leaderboard.csv", "overall.csv"):
+        assert ((tmp_path / "resumed" / name).read_text()
+                == (tmp_path / "whole" / name).read_text())
+    runs = pd.read_parquet(tmp_path / "whole" / "runs.parquet")
+    assert set(runs["controller"]) == {"nsmc", "smc-unknown"}
+    assert runs.groupby(["axis", "condition", "draw"])["seed"].nunique().eq(1).all()
+    report = (tmp_path / "whole" / "report.md").read_text()
+    assert "--controllers nsmc,smc-unknown --axes nominal,rotor_fault --show-run" in report
+
+
+@pytest.mark.slow   # starts a Dask LocalCluster of two worker processes
+def test_the_study_on_dask_gives_the_identical_leaderboard(tmp_path):
+    from dask.distributed import Client, LocalCluster
+
+    plan = plan_field("small", **TINY)
+    run_field_study(plan, tmp_path / "local", chunk_size=2, progress=False)
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True) as cluster, \
+            Client(cluster) as client:
+        run_field_study(plan, tmp_path / "dask", scheduler=client, workers=1, chunk_size=2,
+                        progress=False)
+    for name in ("leaderboard.csv", "overall.csv"):
+        assert (tmp_path / "dask" / name).read_text() == (tmp_path / "local" / name).read_text()
+
+
+# --- the command line ---------------------------------------------------------------------------
+
+@pytest.mark.parametrize(("argv", "message"), [
+    (("--controllers", "nsmc,lqr"), "--controllers: unknown lqr; allowed: nsmc"),
+    (("--axes", "gravity"), "--axes: unknown gravity; allowed: nominal"),
+    (("--size", "huge"), "--size: invalid choice: 'huge'"),
+    (("--show-run", "99999"), "--show-run: run 99999 is not a run of this study"),
+])
+def test_bad_study_options_exit_2_with_one_line(run_cli, no_simulation, tmp_path, argv,
+                                                message):
+    code, _, err = run_cli("study", "field", "--out", str(tmp_path / "s"), *argv)
+    assert code == 2
+    assert message in err and len(err.strip().splitlines()) == 1
+
+
+def test_show_run_prints_a_scenario_quadpayload_run_takes(run_cli):
+    code, out, _ = run_cli("study", "field", "--show-run", "5")
+    assert code == 0
+    assert load_scenario(__import__("yaml").safe_load(out)).name == "field-small-run00005"
+
+
+# --- the README ---------------------------------------------------------------------------------
+
+def test_the_readme_leaderboard_is_the_stored_small_study():
+    start, end = markers(BLOCK)
+    text = README.read_text(encoding="utf-8")
+    block = re.search(re.escape(start) + r"\n(.*?)" + re.escape(end), text, re.S)
+    assert block is not None, "README lacks the field block"
+    overall = pd.read_csv(DATA / "field-small-overall.csv")
+    assert block.group(1).strip() == leaderboard_markdown(overall).strip()
+    assert "quadpayload study field --size small --out" in text
