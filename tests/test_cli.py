@@ -21,7 +21,7 @@ from quadpayload.config.keys import scenario_keys, sections
 from quadpayload.config.scenario import load_scenario, shipped_ids
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
-COMMANDS = ("run", "scenarios", "show", "reproduce", "plot", "export", "sweep", "keys",
+COMMANDS = ("run", "scenarios", "show", "reproduce", "plot", "export", "sweep", "study", "keys",
             "animate", "view")
 
 AXES = {"x", "y", "z"}

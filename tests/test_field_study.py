@@ -113,6 +113,42 @@ def test_the_study_on_dask_gives_the_identical_leaderboard(tmp_path):
         assert (tmp_path / "dask" / name).read_text() == (tmp_path / "local" / name).read_text()
 
 
+@pytest.mark.slow   # a real kill of the command mid-study, and two more runs of it
+def test_a_killed_study_command_resumes_to_the_same_leaderboard(tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    argv = [sys.executable, "-m", "quadpayload", "study", "field", "--axes", "nominal",
+            "--controllers", "nsmc,smc-unknown", "--chunk-size", "1", "--quiet", "--out"]
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    subprocess.run([*argv, str(tmp_path / "whole")], check=True, env=env, capture_output=True)
+    proc = subprocess.Popen([*argv, str(tmp_path / "killed")], env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    chunks = tmp_path / "killed" / "chunks"
+    deadline = time.monotonic() + 300
+    while time.monotonic() < deadline and len(list(chunks.glob("*.parquet"))) < 2:
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert not (tmp_path / "killed" / "leaderboard.csv").exists()
+    subprocess.run([*argv, str(tmp_path / "killed")], check=True, env=env, capture_output=True)
+    for name in ("leaderboard.csv", "overall.csv"):
+        assert ((tmp_path / "killed" / name).read_text()
+                == (tmp_path / "whole" / name).read_text())
+
+
+@pytest.mark.slow   # the whole small study: a few minutes
+def test_the_small_study_gives_the_stored_leaderboard(tmp_path):
+    outcome = run_field_study(plan_field("small"), tmp_path / "small", progress=False,
+                              report=False)
+    stored = pd.read_csv(DATA / "field-small-overall.csv")
+    fresh = pd.read_csv(outcome.files["overall"])
+    pd.testing.assert_frame_equal(fresh, stored, rtol=1e-6)
+
+
 # --- the command line ---------------------------------------------------------------------------
 
 @pytest.mark.parametrize(("argv", "message"), [

@@ -43,7 +43,7 @@ def _shortened(command: str) -> str | None:
         return f"{command} --set sim.t_final={SHORT} --quiet"
     if sub == "reproduce":
         return f"{command} --t-final {SHORT} --only paper-smc-known --no-cable --quiet"
-    if sub == "sweep" and "--show-run" not in words:
+    if sub in ("sweep", "study") and "--show-run" not in words:
         return None
     return command
 

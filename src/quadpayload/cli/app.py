@@ -1,7 +1,7 @@
 """The command line's frame: the ``quadpayload`` parser, :func:`main`, the exit codes, the
 one-line errors and the interrupt handling. Each command lives in its own module of
 :mod:`quadpayload.cli` (``run``, ``scenarios``, ``show``, ``reproduce``, ``plot``, ``export``,
-``sweep``, ``keys``, ``animate``, ``view``); its shared arguments in
+``sweep``, ``study``, ``keys``, ``animate``, ``view``); its shared arguments in
 :mod:`quadpayload.cli.arguments`.
 
 Exit codes: 0 success; 1 the simulation diverged (its files are still written); 2 bad input

@@ -96,20 +96,41 @@ def findings(plan: FieldPlan, runs: pd.DataFrame, board: pd.DataFrame,
         out.append(f"The paper's NSMC ({reference}): success {_rate(ref)}, rank "
                    f"{ref['rank']} of {len(overall)}.")
         mine = board[board["controller"] != reference]
-        better = mine[mine["payload_rms_m_diff_high"] < 0.0]
-        worse = mine[mine["payload_rms_m_diff_low"] > 0.0]
+        better, worse = [], []
         for label, own in mine.groupby("controller", sort=False):
-            b = better[better["controller"] == label]
-            w = worse[worse["controller"] == label]
-            out.append(f"{label} against the paper's NSMC, paired by draw: its payload RMS "
-                       f"is lower in {len(b)} cells and higher in {len(w)} of {len(own)} "
-                       f"(95 % intervals of the median paired difference excluding 0).")
+            lower = int((own["payload_rms_m_diff_high"] < 0.0).sum())
+            higher = int((own["payload_rms_m_diff_low"] > 0.0).sum())
+            if higher:
+                better.append(f"{label} in {higher} of {len(own)} cells")
+            if lower:
+                worse.append(f"{label} in {lower} of {len(own)} cells")
+        paired = ("payload RMS error, paired by draw, the 95 % interval of the median "
+                  "difference excluding 0")
+        out.append(f"Where the paper's NSMC is better (a lower {paired}): against "
+                   + ("; ".join(better) or "no controller") + ".")
+        out.append("Where it is not (a higher one): against "
+                   + ("; ".join(worse) or "no controller") + ".")
         ref_rows = board[board["controller"] == reference]
         top = ref_rows[ref_rows["rank"] == 1]
         out.append("Cells where the paper's NSMC ranks first: "
                    + (", ".join(f"{a} {c}" for a, c in zip(top["axis"], top["condition"],
                                                             strict=True)) or "none") + ".")
+    for measure, what in (("chattering", "chattering"), ("saturation_share", "rotor saturation")):
+        finite = overall[overall[f"{measure}_median"].notna()]
+        if len(finite):
+            low = finite.loc[finite[f"{measure}_median"].idxmin()]
+            value = low[f"{measure}_median"]
+            shown = (f"{value:.1%} of the samples" if MEASURES[measure][0] == "1"
+                     else f"{_number(value)} {MEASURES[measure][0]}")
+            out.append(f"The least {what}: {low['controller']} (median {shown} over its "
+                       f"completed runs; success {low['success_rate']:.0%}).")
     return out
+
+
+def _success_cell(row) -> str:
+    """k/n, and how many of the n diverged or were invalid."""
+    failed = int(row["runs"] - row["completed"])
+    return f"{row['successes']}/{row['runs']}" + (f" ({failed} div.)" if failed else "")
 
 
 def _axis_section(axis: str, board: pd.DataFrame) -> Section:
@@ -121,9 +142,11 @@ def _axis_section(axis: str, board: pd.DataFrame) -> Section:
     for label, g in own.groupby("controller", sort=False):
         by = {r["condition"]: r for _, r in g.iterrows()}
         rows.append((label,
-                     *(f"{by[c]['successes']}/{by[c]['runs']}" for c in conditions),
+                     *(_success_cell(by[c]) for c in conditions),
                      *(_number(by[c]["payload_rms_m_median"]) for c in conditions)))
-    return Section(f"Axis: {axis}", [Table(header, rows)])
+    return Section(f"Axis: {axis}", [Paragraph(
+        "Successes of the runs (how many did not complete), and the median payload RMS error "
+        "of the completed runs."), Table(header, rows)])
 
 
 def _worst(plan: FieldPlan, worst: pd.DataFrame) -> Section:
@@ -169,5 +192,16 @@ def build_field_report(plan: FieldPlan, runs: pd.DataFrame, tables: dict[str, pd
 
 
 def _caption(path: Path) -> str:
-    stem = Path(path).stem.replace("_", " ").replace("-", " ")
-    return stem[:1].upper() + stem[1:]
+    """A figure's caption from its file name (viz.field_plots.write_field_figures)."""
+    stem = Path(path).stem
+    if stem == "field-success":
+        return "Success rate per controller and cell (successful / all runs in each cell)"
+    if stem.startswith("field-dist-"):
+        measure = stem.removeprefix("field-dist-")
+        unit, what = MEASURES.get(measure, ("", measure))
+        return f"Distribution per controller and axis of the {what} [{unit}], completed runs"
+    if stem.startswith("field-degradation-"):
+        axis = stem.removeprefix("field-degradation-").replace("_", " ")
+        return (f"Along the {axis} axis: success rate, and the median payload RMS error with "
+                f"its interquartile range")
+    return stem
