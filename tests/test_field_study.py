@@ -47,7 +47,7 @@ def test_every_controller_meets_the_same_draws_in_a_cell():
 
 def test_run_ids_locate_and_replay_their_scenario():
     plan = plan_field("small")
-    assert plan.n_runs == len(plan.cells) * 3 * len(CONTROLLERS) == 567
+    assert plan.n_runs == len(plan.cells) * 10 * len(CONTROLLERS) == 1890
     assert list(dict.fromkeys(c.axis for c in plan.cells)) == list(AXIS_NAMES)
     k = 7 * plan.repetitions * len(CONTROLLERS) + 2 * len(CONTROLLERS) + 4
     cell, rep, controller = plan.locate(k)

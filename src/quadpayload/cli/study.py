@@ -29,8 +29,8 @@ def add_study(commands) -> None:
     p.add_argument("--out", metavar="DIR", type=out_path, default=None,
                    help="output folder (required unless --show-run)")
     p.add_argument("--size", choices=tuple(SIZES), default="small",
-                   help="small: 567 runs of 60 s, minutes on 2 cores (default); standard: "
-                        "3780 runs of 120 s; full: 18 900 runs, for a Dask cluster")
+                   help="small: 1890 runs of 60 s, minutes on 2 cores (default); standard: "
+                        "5670 runs of 120 s; full: 18 900 runs of 120 s, for a Dask cluster")
     p.add_argument("--seed", type=int, default=1, help="the study's seed (default 1)")
     p.add_argument("--controllers", type=_labels, default=None, metavar="A,B",
                    help="only these controllers (study labels, e.g. nsmc,geometric)")

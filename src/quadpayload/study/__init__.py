@@ -1,3 +1,5 @@
-"""The paper's section-4 study: the runs of ``quadpayload reproduce``, the paper's claims as data,
-and the report (Markdown and self-contained HTML) that gives each claim its verdict.
-Imports ``config``, ``core``, ``sim`` and ``viz``."""
+"""The studies: the paper's section-4 study (the runs of ``quadpayload reproduce``, the paper's
+claims as data, the report that gives each claim its verdict) and the field study (``quadpayload
+study field``: every controller under every condition axis, its leaderboard and report). Both
+reports are Markdown and self-contained HTML. Imports ``config``, ``core``, ``sim``, ``viz``
+and ``sweep`` (the field study runs on its chunked execution)."""

@@ -147,11 +147,11 @@ class Size:
     t_final: float
 
 
-# small: 21 cells x 9 controllers x 3 = 567 runs (minutes on 2 cores); standard: 3780 runs
-# of 120 s (under an hour); full: 18 900 runs (a Dask cluster); docs/field-study.md
+# small: 21 cells x 9 controllers x 10 = 1890 runs of 60 s (minutes on 2 cores); standard:
+# 5670 runs of 120 s; full: 18 900 runs of 120 s (a Dask cluster); docs/field-study.md
 SIZES = {
-    "small": Size(repetitions=3, t_final=60.0),
-    "standard": Size(repetitions=20, t_final=120.0),
+    "small": Size(repetitions=10, t_final=60.0),
+    "standard": Size(repetitions=30, t_final=120.0),
     "full": Size(repetitions=100, t_final=120.0),
 }
 
