@@ -3,7 +3,8 @@ measured side by side in one run, and the leaderboard of each against the in-pro
 
 Usage::
 
-    python benchmarks/bench_field_dask.py                       # nominal + wind axes, 135 runs
+    python benchmarks/bench_field_dask.py                       # nominal + wind axes, 450 runs
+    python benchmarks/bench_field_dask.py --axes all --rounds 1 # the whole small study
     python benchmarks/bench_field_dask.py --axes nominal --rounds 3 --json out.json
 
 Each side is a fresh ``LocalCluster`` (worker processes of one thread each, as ``dask worker
@@ -43,14 +44,16 @@ def leaderboard_csv(plan, out: Path, **options) -> tuple[str, float]:
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--axes", default="nominal,wind", help="condition axes (default %(default)s)")
+    p.add_argument("--axes", default="nominal,wind",
+                   help="condition axes, or 'all' for the whole small study (default %(default)s)")
     p.add_argument("--rounds", type=int, default=2)
     p.add_argument("--chunk-size", type=int, default=5)
     p.add_argument("--json", default=None, help="write the rows here")
     args = p.parse_args()
     from dask.distributed import Client, LocalCluster
 
-    plan = plan_field("small", axes_kept=tuple(args.axes.split(",")))
+    axes = None if args.axes == "all" else tuple(args.axes.split(","))
+    plan = plan_field("small", axes_kept=axes)
     print(f"{plan.n_runs} runs of {plan.t_final:g} s ({args.axes}), chunks of {args.chunk_size}")
     with tempfile.TemporaryDirectory() as tmp:
         reference, local_s = leaderboard_csv(plan, Path(tmp) / "local", workers=1,
