@@ -13,13 +13,14 @@ Each side is a fresh ``LocalCluster`` (worker processes of one thread each, as `
 share, and every worker runs one run of each controller before the clock starts, so neither
 side compiles or loads code while it is timed. Reported: runs per second of each side, best of
 the rounds, the ratio 2 workers / 1, and whether each side's leaderboard equals the in-process
-one (it must: a run does not depend on where it runs).
+one (it must: a run does not depend on where it runs); and the ratio of each round.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import statistics
 import tempfile
 import time
 from pathlib import Path
@@ -47,10 +48,15 @@ def main() -> None:
     p.add_argument("--axes", default="nominal,wind",
                    help="condition axes, or 'all' for the whole small study (default %(default)s)")
     p.add_argument("--rounds", type=int, default=2)
-    p.add_argument("--chunk-size", type=int, default=5)
+    p.add_argument("--chunk-size", type=int, default=15)
     p.add_argument("--json", default=None, help="write the rows here")
     args = p.parse_args()
+    import dask
     from dask.distributed import Client, LocalCluster
+
+    # the workers' statistical profiler samples every 10 ms: on a machine with as many cores as
+    # workers it takes its time from the runs (both sides run without it)
+    dask.config.set({"distributed.worker.profile.enabled": False})
 
     axes = None if args.axes == "all" else tuple(args.axes.split(","))
     plan = plan_field("small", axes_kept=axes)
@@ -61,7 +67,9 @@ def main() -> None:
         print(f"in-process, 1 thread: {plan.n_runs / local_s:.2f} runs/s (warm-up)")
         best: dict[int, float] = {}
         same: dict[int, bool] = {}
+        per_round = []
         for r in range(args.rounds):
+            rates = {}
             for n in ((1, 2) if r % 2 == 0 else (2, 1)):
                 with LocalCluster(n_workers=n, threads_per_worker=1, processes=True) as cluster, \
                         Client(cluster) as client:
@@ -70,16 +78,20 @@ def main() -> None:
                     csv, seconds = leaderboard_csv(plan, Path(tmp) / f"dask-{n}-{r}",
                                                    scheduler=client, workers=1,
                                                    chunk_size=args.chunk_size)
-                rate = plan.n_runs / seconds
+                rate = rates[n] = plan.n_runs / seconds
                 best[n] = max(best.get(n, 0.0), rate)
                 same[n] = same.get(n, True) and csv == reference
                 print(f"round {r + 1}: {n} worker(s): {rate:.2f} runs/s")
+            per_round.append(rates[2] / rates[1])
     ratio = best[2] / best[1]
     print(f"best: 1 worker {best[1]:.2f} runs/s, 2 workers {best[2]:.2f} runs/s: {ratio:.2f}x; "
           f"leaderboards equal to the in-process one: 1 worker {same[1]}, 2 workers {same[2]}")
+    shown = ", ".join(f"{r:.2f}" for r in per_round)
+    print(f"per round, 2 workers / 1: {shown}x (median {statistics.median(per_round):.2f})")
     if args.json:
         write_results(args.json, [{"workers": n, "runs_per_s": best[n], "same": same[n]}
-                                  for n in (1, 2)], ratio=ratio, runs=plan.n_runs)
+                                  for n in (1, 2)], ratio=ratio, per_round=per_round,
+                      runs=plan.n_runs)
 
 
 if __name__ == "__main__":

@@ -57,8 +57,8 @@ def test_a_filtered_attitude_gives_the_trig_of_the_filtered_angles():
 
 def test_the_filter_lags_the_closed_loop_and_the_log_shows_the_filtered_values():
     base = {**PERFECT_NOISY, "sim.t_final": 1.0}
-    raw = simulate(load_scenario("cable-smc-unknown", base)).to_dataset()
-    lagged = simulate(load_scenario("cable-smc-unknown", {
+    raw = simulate(load_scenario("cable-smc-known", base)).to_dataset()
+    lagged = simulate(load_scenario("cable-smc-known", {
         **base, "sensors.velocity.filter_time_constant": 0.05})).to_dataset()
     np.testing.assert_array_equal(raw["measured_velocity"].values, raw["velocity"].values)
     assert not np.allclose(lagged["measured_velocity"].values, lagged["velocity"].values,
@@ -86,8 +86,8 @@ def test_a_dropout_holds_the_last_measurement_of_its_quad_only():
 
 def test_a_dropout_changes_the_run_from_its_time_on_and_not_before():
     base = {**PERFECT_NOISY, "sim.t_final": 1.0}
-    intact = simulate(load_scenario("cable-smc-unknown", base))
-    r = simulate(load_scenario("cable-smc-unknown", {**base, "faults": DROPOUT}))
+    intact = simulate(load_scenario("cable-smc-known", base))
+    r = simulate(load_scenario("cable-smc-known", {**base, "faults": DROPOUT}))
     assert r.completed, r.message
     before = intact.time < 0.3
     np.testing.assert_array_equal(r.states[before], intact.states[before])
