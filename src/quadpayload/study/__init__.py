@@ -1,5 +1,3 @@
-"""The studies: the paper's section-4 study (the runs of ``quadpayload reproduce``, the paper's
-claims as data, the report that gives each claim its verdict) and the field study (``quadpayload
-study field``: every controller under every condition axis, its leaderboard and report). Both
-reports are Markdown and self-contained HTML. Imports ``config``, ``core``, ``sim``, ``viz``
-and ``sweep`` (the field study runs on its chunked execution)."""
+"""The studies: the paper's section-4 study (``quadpayload reproduce``: its claims as data, the
+report that judges them) and the field study (``quadpayload study field``: its leaderboard and
+report). Imports ``config``, ``core``, ``sim``, ``viz`` and ``sweep`` (the chunked runs)."""
