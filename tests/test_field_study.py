@@ -180,3 +180,19 @@ def test_the_readme_leaderboard_is_the_stored_small_study():
     overall = pd.read_csv(DATA / "field-small-overall.csv")
     assert block.group(1).strip() == leaderboard_markdown(overall).strip()
     assert "quadpayload study field --size small --out" in text
+
+
+def test_the_readme_block_generator_rewrites_and_checks(tmp_path, capsys):
+    from quadpayload.study.field_summary import main
+
+    study = tmp_path / "study"
+    study.mkdir()
+    (study / "overall.csv").write_text((DATA / "field-small-overall.csv").read_text())
+    readme = tmp_path / "README.md"
+    readme.write_text("# x\n<!-- field:start -->\nstale\n<!-- field:end -->\nrest\n")
+    assert main([str(study), "--readme", str(readme), "--check"]) == 1
+    assert "out of date" in capsys.readouterr().err
+    assert main([str(study), "--readme", str(readme)]) == 0
+    assert "| 1 | geometric |" in readme.read_text() and "stale" not in readme.read_text()
+    assert main([str(study), "--readme", str(readme), "--check"]) == 0
+    assert main([str(tmp_path / "absent"), "--readme", str(readme)]) == 2

@@ -214,8 +214,9 @@ def test_sweep_figures_compare_controllers(sweep_table):
     assert set(sweep_plots.METRIC_LABELS) >= set(SUMMARY_METRICS) | set(sweep_plots.PLOT_METRICS)
 
 
-@pytest.mark.parametrize("width_in", [3.1033, 3.1])  # 620.66 px (a fraction >= 0.5) and 620 px
-def test_a_png_keeps_its_rows_aligned_at_any_width(tmp_path, width_in):
+# 620.66 px (Agg makes 620), 620 px, 10.2 in x 200 dpi = 2039.9999... px (Agg makes 2040)
+@pytest.mark.parametrize(("width_in", "pixels"), [(3.1033, 620), (3.1, 620), (10.2, 2040)])
+def test_a_png_keeps_its_rows_aligned_at_any_width(tmp_path, width_in, pixels):
     # a vertical line drawn at 40 % of the width must be at the same column on every row: a
     # wrong stride shears the image, moving it one pixel per row
     from PIL import Image
@@ -227,6 +228,6 @@ def test_a_png_keeps_its_rows_aligned_at_any_width(tmp_path, width_in):
         [0.4, 0.4], [0.0, 1.0], transform=fig.transFigure, color="black", lw=2))
     [path] = save_figure(fig, tmp_path / "line", ("png",))
     image = np.asarray(Image.open(path).convert("L"))
-    assert image.shape == (400, int(width_in * 200))
+    assert image.shape == (400, pixels)
     dark = [int(np.argmin(row)) for row in image[5:-5]]
     assert max(dark) - min(dark) <= 1

@@ -29,6 +29,25 @@ def scenario_from_args(args: argparse.Namespace):
     return load_scenario(args.scenario, parse_overrides(args.overrides))
 
 
+def add_chunked_run_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of a command that runs many runs in resumable chunks (``sweep``,
+    ``study``): ``--out``, ``--scheduler``, ``--workers``, ``--chunk-size``, ``--show-run``,
+    ``--quiet``."""
+    parser.add_argument("--out", metavar="DIR", type=out_path, default=None,
+                        help="output folder (required unless --show-run)")
+    parser.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                        help="Dask scheduler address, e.g. tcp://host:8786 (default: "
+                             "in-process)")
+    parser.add_argument("--workers", type=positive_int, default=None, metavar="N",
+                        help="threads per chunk (default: all cores of the machine running it)")
+    parser.add_argument("--chunk-size", type=positive_int, default=None, metavar="C",
+                        help="runs per chunk file (default: 32); keep it when resuming")
+    parser.add_argument("--show-run", type=int, default=None, metavar="K",
+                        help="print run K's fully resolved scenario (YAML for 'quadpayload "
+                             "run') and exit")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
 def out_path(text: str) -> Path:
     """An ``--out`` path; an empty one (which would mean the current folder) is refused."""
     if not text.strip():

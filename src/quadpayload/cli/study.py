@@ -7,7 +7,7 @@ from __future__ import annotations
 import argparse
 
 from quadpayload.cli.app import EXIT_OK, CliError
-from quadpayload.cli.arguments import make_out_folder, out_path, positive_int
+from quadpayload.cli.arguments import add_chunked_run_arguments, make_out_folder
 
 
 def _labels(text: str) -> tuple[str, ...]:
@@ -15,7 +15,7 @@ def _labels(text: str) -> tuple[str, ...]:
 
 
 def add_study(commands) -> None:
-    from quadpayload.study.field_plan import SIZES
+    from quadpayload.study.field_sizes import SIZES  # plain data: --help stays fast
 
     p = commands.add_parser(
         "study", help="the field study: which controller carries the payload, how reliably",
@@ -26,27 +26,18 @@ def add_study(commands) -> None:
                     "DIR/runs.parquet, leaderboard.csv, overall.csv, worst.csv, figures/ and "
                     "report.md / report.html.")
     p.add_argument("which", choices=("field",), help="the study (field)")
-    p.add_argument("--out", metavar="DIR", type=out_path, default=None,
-                   help="output folder (required unless --show-run)")
+    add_chunked_run_arguments(p)
+    sizes = "; ".join(f"{name}: {size.repetitions} repetitions per cell of {size.t_final:g} s"
+                      for name, size in SIZES.items())
     p.add_argument("--size", choices=tuple(SIZES), default="small",
-                   help="small: 1890 runs of 60 s, minutes on 2 cores (default); standard: "
-                        "5670 runs of 120 s; full: 18 900 runs of 120 s, for a Dask cluster")
+                   help=f"{sizes} (default: small, minutes on 2 cores; full is for a Dask "
+                        f"cluster)")
     p.add_argument("--seed", type=int, default=1, help="the study's seed (default 1)")
     p.add_argument("--controllers", type=_labels, default=None, metavar="A,B",
                    help="only these controllers (study labels, e.g. nsmc,geometric)")
     p.add_argument("--axes", type=_labels, default=None, metavar="A,B",
                    help="only these condition axes (e.g. nominal,wind)")
-    p.add_argument("--scheduler", metavar="ADDRESS", default=None,
-                   help="Dask scheduler address, e.g. tcp://host:8786 (default: in-process)")
-    p.add_argument("--workers", type=positive_int, default=None, metavar="N",
-                   help="threads per chunk (default: all cores of the machine running it)")
-    p.add_argument("--chunk-size", type=positive_int, default=None, metavar="C",
-                   help="runs per chunk file (default: 32); keep it when resuming")
-    p.add_argument("--show-run", type=int, default=None, metavar="K",
-                   help="print run K's fully resolved scenario (YAML for 'quadpayload run') "
-                        "and exit")
     p.add_argument("--no-report", action="store_true", help="skip report.md / report.html")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_study)
 
 

@@ -7,7 +7,7 @@ import argparse
 from pathlib import Path
 
 from quadpayload.cli.app import EXIT_OK, CliError
-from quadpayload.cli.arguments import make_out_folder, out_path, positive_int
+from quadpayload.cli.arguments import add_chunked_run_arguments, make_out_folder
 
 
 def add_sweep(commands) -> None:
@@ -21,19 +21,8 @@ def add_sweep(commands) -> None:
                     "median and 95th percentile of each headline metric per controller. "
                     "Diverged runs are rows with their status (exit code 0).")
     p.add_argument("sweep", metavar="SWEEP.yaml", type=Path, help="the sweep file")
-    p.add_argument("--out", metavar="DIR", type=out_path, default=None,
-                   help="output folder (required unless --show-run)")
-    p.add_argument("--scheduler", metavar="ADDRESS", default=None,
-                   help="Dask scheduler address, e.g. tcp://host:8786 (default: in-process)")
-    p.add_argument("--workers", type=positive_int, default=None, metavar="N",
-                   help="threads per chunk (default: all cores of the machine running it)")
-    p.add_argument("--chunk-size", type=positive_int, default=None, metavar="C",
-                   help="runs per chunk file (default: 32); keep it when resuming")
-    p.add_argument("--show-run", type=int, default=None, metavar="K",
-                   help="print run K's fully resolved scenario (YAML for 'quadpayload run') "
-                        "and exit")
+    add_chunked_run_arguments(p)
     p.add_argument("--no-plots", action="store_true", help="skip DIR/figures")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_sweep)
 
 

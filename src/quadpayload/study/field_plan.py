@@ -21,6 +21,7 @@ import numpy as np
 
 from quadpayload.config.scenario import load_scenario, scenario_yaml
 from quadpayload.config.schema import Scenario
+from quadpayload.study.field_sizes import SIZES
 
 # the field conditions every run starts from (docs/model.md): the cable plant, the 1 kg frame,
 # rotors with limits and lag, mocap sensing, moderate Dryden turbulence over a 2 m/s mean wind,
@@ -137,23 +138,6 @@ def axes(t_final: float, nominal: Scenario) -> dict[str, tuple[Level, ...]]:
                        Level("circle", float("nan"), _circle()),
                        Level("waypoints", float("nan"), _waypoints(t_final))),
     }
-
-
-@dataclass(frozen=True)
-class Size:
-    """How big a study is: repetitions per cell and the run length [s]."""
-
-    repetitions: int
-    t_final: float
-
-
-# small: 21 cells x 9 controllers x 10 = 1890 runs of 60 s (minutes on 2 cores); standard:
-# 5670 runs of 120 s; full: 18 900 runs of 120 s (a Dask cluster); docs/field-study.md
-SIZES = {
-    "small": Size(repetitions=10, t_final=60.0),
-    "standard": Size(repetitions=30, t_final=120.0),
-    "full": Size(repetitions=100, t_final=120.0),
-}
 
 
 @dataclass(frozen=True)

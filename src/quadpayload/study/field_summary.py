@@ -8,16 +8,14 @@ the study's ``overall.csv``, or with ``--check`` exits 1 when it is out of date.
 
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 from collections.abc import Sequence
-from pathlib import Path
 
 import pandas as pd
 
 from quadpayload.study.document import Table
-from quadpayload.study.render import markdown_blocks, update_block
+from quadpayload.study.render import markdown_blocks, update_blocks_main
 
 BLOCK = "field"
 HEADER = ("rank", "controller", "success", "95 % CI", "median payload RMS [m]",
@@ -50,21 +48,11 @@ def leaderboard_markdown(overall: pd.DataFrame) -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m quadpayload.study.field_summary",
-                                description="rewrite the README's field-study leaderboard from "
-                                            "a study's overall.csv")
-    p.add_argument("study", type=Path, metavar="STUDY_DIR",
-                   help="the output folder of `quadpayload study field`")
-    p.add_argument("--readme", type=Path, default=Path("README.md"), help="default: README.md")
-    p.add_argument("--check", action="store_true",
-                   help="only check that the block is current (exit 1 if not)")
-    args = p.parse_args(argv)
-    try:
-        overall = pd.read_csv(args.study / "overall.csv")
-    except OSError as exc:
-        print(f"{args.study}: {exc.strerror or exc}", file=sys.stderr)
-        return 2
-    return update_block(args.readme, BLOCK, leaderboard_markdown(overall), check=args.check)
+    return update_blocks_main(
+        argv, "python -m quadpayload.study.field_summary",
+        "rewrite the README's field-study leaderboard from a study's overall.csv",
+        "the output folder of `quadpayload study field`",
+        lambda folder: {BLOCK: leaderboard_markdown(pd.read_csv(folder / "overall.csv"))})
 
 
 if __name__ == "__main__":

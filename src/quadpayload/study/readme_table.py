@@ -10,7 +10,6 @@ date.
 
 from __future__ import annotations
 
-import argparse
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -18,7 +17,7 @@ from pathlib import Path
 from quadpayload.study.beyond import read_comparison_csv
 from quadpayload.study.claims import judge_stored_claims
 from quadpayload.study.document import Table, claims_table
-from quadpayload.study.render import markdown_blocks, update_block
+from quadpayload.study.render import markdown_blocks, update_blocks_main
 from quadpayload.study.summary import fmt
 from quadpayload.study.verdicts import ClaimResult
 
@@ -60,23 +59,12 @@ def readme_comparison_block(results_dir: str | Path) -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m quadpayload.study.readme_table",
-                                description="rewrite the claims table of the README from a "
-                                            "study's claims.json")
-    p.add_argument("results", type=Path, metavar="RESULTS_DIR",
-                   help="the output folder of `quadpayload reproduce`")
-    p.add_argument("--readme", type=Path, default=Path("README.md"), help="default: README.md")
-    p.add_argument("--check", action="store_true",
-                   help="only check that the block is current (exit 1 if not)")
-    args = p.parse_args(argv)
-    try:
-        blocks = {BLOCK: readme_block(args.results),
-                  COMPARISON_BLOCK: readme_comparison_block(args.results)}
-    except OSError as exc:
-        print(f"{args.results}: {exc.strerror or exc}", file=sys.stderr)
-        return 2
-    return max(update_block(args.readme, name, content, check=args.check)
-               for name, content in blocks.items())
+    return update_blocks_main(
+        argv, "python -m quadpayload.study.readme_table",
+        "rewrite the claims and comparison tables of the README from a study's claims.json "
+        "and comparison.csv", "the output folder of `quadpayload reproduce`",
+        lambda folder: {BLOCK: readme_block(folder),
+                        COMPARISON_BLOCK: readme_comparison_block(folder)})
 
 
 if __name__ == "__main__":

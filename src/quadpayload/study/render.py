@@ -14,7 +14,7 @@ import base64
 import functools
 import re
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import jinja2
@@ -119,3 +119,25 @@ def update_block(path: Path, name: str, content: str, *, check: bool = False) ->
         return 1
     path.write_text(new, encoding="utf-8")
     return 0
+
+
+def update_blocks_main(argv: Sequence[str] | None, prog: str, description: str, what: str,
+                       blocks: Callable[[Path], dict[str, str]]) -> int:
+    """The command line of a generator of README blocks: ``prog FOLDER [--check] [--readme
+    README.md]`` rewrites (or checks) the blocks ``blocks(FOLDER)`` gives, name -> content.
+    Exit codes: 0 current or rewritten, 1 out of date, 2 a missing file or markers."""
+    import argparse
+
+    p = argparse.ArgumentParser(prog=prog, description=description)
+    p.add_argument("folder", type=Path, metavar="DIR", help=what)
+    p.add_argument("--readme", type=Path, default=Path("README.md"), help="default: README.md")
+    p.add_argument("--check", action="store_true",
+                   help="only check that the blocks are current (exit 1 if not)")
+    args = p.parse_args(argv)
+    try:
+        content = blocks(args.folder)
+    except OSError as exc:
+        print(f"{args.folder}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
+    return max(update_block(args.readme, name, text, check=args.check)
+               for name, text in content.items())

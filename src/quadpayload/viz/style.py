@@ -256,6 +256,19 @@ def inside_canvas(fig: Figure, tolerance_px: float = 1.0) -> bool:
 
 # --- saving ------------------------------------------------------------------------------------
 
+def raw_size(n_bytes: int, width: float, height: float) -> tuple[int, int]:
+    """(width, height) [px] of an RGBA buffer of ``n_bytes`` rendered from a figure of
+    ``width`` x ``height`` px: Agg's canvas is the size rounded one way or the other (a width
+    of 3120.67 px gives 3120, one of 10.2 in x 200 dpi = 2039.9999... gives 2040), so take the
+    nearest whole width whose rows make up the buffer (a wrong one shears every row)."""
+    pixels = n_bytes // 4
+    for w in sorted({math.floor(width), math.ceil(width)}, key=lambda w: abs(w - width)):
+        if w > 0 and pixels % w == 0 and abs(pixels // w - height) <= 1.0:
+            return w, pixels // w
+    raise RuntimeError(f"a raw figure of {n_bytes} bytes is no RGBA image of about "
+                       f"{width:.2f} x {height:.2f} px")
+
+
 def _write_png(fig: Figure, path: Path, dpi: int) -> None:
     """The figure rendered at ``dpi`` and stored with a palette of :data:`PNG_COLORS` colours:
     a line figure has few colours beyond its anti-aliasing, and the palette makes the file
@@ -264,12 +277,8 @@ def _write_png(fig: Figure, path: Path, dpi: int) -> None:
 
     buf = io.BytesIO()
     fig.savefig(buf, format="raw", dpi=dpi)
-    # Agg's canvas is the figure size in pixels truncated (RendererAgg takes int(w), int(h)):
-    # a rounded width would shear every row of a figure whose width has a fraction >= 0.5
-    width, height = int(fig.get_figwidth() * dpi), int(fig.get_figheight() * dpi)
-    if 4 * width * height != len(buf.getvalue()):
-        raise RuntimeError(f"the raw figure has {len(buf.getvalue())} bytes, not the "
-                           f"{width} x {height} x 4 of its size")
+    width, height = raw_size(len(buf.getvalue()), fig.get_figwidth() * dpi,
+                             fig.get_figheight() * dpi)
     image = Image.frombuffer("RGBA", (width, height), buf.getvalue(), "raw", "RGBA", 0, 1)
     image = image.convert("RGB").quantize(PNG_COLORS, method=Image.Quantize.FASTOCTREE)
     image.save(path, format="png", compress_level=6, dpi=(dpi, dpi))
