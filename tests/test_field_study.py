@@ -20,9 +20,10 @@ from quadpayload.study.render import markers
 
 DATA = Path(__file__).parent / "data"
 README = Path(__file__).resolve().parents[1] / "README.md"
-# a short study on loops the default suite compiles anyway (the field SMC and NSMC)
-TINY = {"controllers": ("nsmc", "smc-unknown"), "axes_kept": ("nominal", "rotor_fault"),
-        "repetitions": 2, "t_final": 3.0}
+# a short study on one loop the default suite compiles anyway (field-smc-unknown's: the two
+# variants differ in their switching only)
+TINY = {"controllers": ("smc-unknown", "smc-unknown-st"),
+        "axes_kept": ("nominal", "rotor_fault"), "repetitions": 2, "t_final": 3.0}
 
 
 # --- the plan -----------------------------------------------------------------------------------
@@ -93,10 +94,10 @@ def test_a_study_killed_and_resumed_gives_the_same_leaderboard(tmp_path):
         assert ((tmp_path / "resumed" / name).read_text()
                 == (tmp_path / "whole" / name).read_text())
     runs = pd.read_parquet(tmp_path / "whole" / "runs.parquet")
-    assert set(runs["controller"]) == {"nsmc", "smc-unknown"}
+    assert set(runs["controller"]) == {"smc-unknown", "smc-unknown-st"}
     assert runs.groupby(["axis", "condition", "draw"])["seed"].nunique().eq(1).all()
     report = (tmp_path / "whole" / "report.md").read_text()
-    assert "--controllers nsmc,smc-unknown --axes nominal,rotor_fault --show-run" in report
+    assert "--controllers smc-unknown,smc-unknown-st --axes nominal,rotor_fault --show-run" in report
 
 
 @pytest.mark.slow   # starts a Dask LocalCluster of two worker processes
