@@ -63,6 +63,7 @@ def _box(page, selector: str) -> dict:
                          f"width: r.width, height: r.height}}; }})()")
 
 
+@pytest.mark.slow   # drives the viewer's time slider in the browser, frame by frame
 def test_viewer_slider_changes_the_scene(study, page):
     page.open((study / RUN / "view.html").as_uri())
     page.wait_until(f"{SCENE} && {SCENE}._fullLayout && "

@@ -83,6 +83,7 @@ def test_rk4_order_of_the_closed_loop(scenario):
 
 # --- RK4 vs RK45 -------------------------------------------------------------------------------
 
+@pytest.mark.slow   # compiles the RK45 right-hand side of a loop of its own
 def test_rk4_and_rk45_agree_on_a_smooth_closed_loop():
     # errata, control modes: adaptive RK45 (scipy) for reference runs of smooth controllers, on the
     # same compiled rhs. SMC known (no switching) is smooth; at dt = 1 ms RK4's error is ~1e-10 m

@@ -97,7 +97,8 @@ def test_a_study_killed_and_resumed_gives_the_same_leaderboard(tmp_path):
     assert set(runs["controller"]) == {"smc-unknown", "smc-unknown-st"}
     assert runs.groupby(["axis", "condition", "draw"])["seed"].nunique().eq(1).all()
     report = (tmp_path / "whole" / "report.md").read_text()
-    assert "--controllers smc-unknown,smc-unknown-st --axes nominal,rotor_fault --show-run" in report
+    assert ("--controllers smc-unknown,smc-unknown-st --axes nominal,rotor_fault --show-run"
+            in report)
 
 
 @pytest.mark.slow   # starts a Dask LocalCluster of two worker processes
