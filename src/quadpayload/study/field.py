@@ -15,11 +15,9 @@ from typing import Any
 
 import pandas as pd
 
-from quadpayload.config.scenario import ScenarioError
 from quadpayload.study.field_outcomes import MEASURES, outcomes
 from quadpayload.study.field_plan import REFERENCE, FieldPlan
-from quadpayload.sweep.execute import run_chunks
-from quadpayload.sweep.store import STATUS_COMPLETED, STATUS_DIVERGED, STATUS_INVALID
+from quadpayload.sweep.execute import run_chunks, simulate_rows
 
 COLUMNS = ["run_id", "controller", "axis", "condition", "level", "draw", "seed", "status",
            "message", "t_end_s", "success", *MEASURES]
@@ -29,27 +27,14 @@ def run_field_chunk(plan: FieldPlan, run_ids: list[int], threads: int | None = N
                     ) -> pd.DataFrame:
     """Simulate runs ``run_ids`` of ``plan`` on the batch kernel; one row of outcomes each (an
     invalid scenario is a row with its message)."""
-    from quadpayload.sim.batch import simulate_batch
-
-    rows, scenarios, where = [], [], []
+    rows = []
     for k in run_ids:
         controller, cell, rep, over = plan.overrides(k)
-        row: dict[str, Any] = {"run_id": k, "controller": controller.label, "axis": cell.axis,
-                               "condition": cell.level.name, "level": cell.level.value,
-                               "draw": rep, "seed": over["sim.seed"], "status": STATUS_INVALID,
-                               "message": "", "t_end_s": math.nan, "success": False,
-                               **dict.fromkeys(MEASURES, math.nan)}
-        try:
-            scenarios.append(plan.scenario(k))
-            where.append(len(rows))
-        except ScenarioError as exc:
-            row["message"] = " ".join(str(exc).split())
-        rows.append(row)
-    for i, result in zip(where, simulate_batch(scenarios, threads=threads), strict=True):
-        rows[i].update(status=STATUS_COMPLETED if result.completed else STATUS_DIVERGED,
-                       message=result.message,
-                       t_end_s=float(result.time[-1]) if result.time.size else 0.0,
-                       **outcomes(result))
+        rows.append({"run_id": k, "controller": controller.label, "axis": cell.axis,
+                     "condition": cell.level.name, "level": cell.level.value, "draw": rep,
+                     "seed": over["sim.seed"], "success": False,
+                     **dict.fromkeys(MEASURES, math.nan)})
+    simulate_rows(rows, lambda i: plan.scenario(run_ids[i]), outcomes, threads)
     df = pd.DataFrame(rows, columns=COLUMNS)
     df["success"] = df["success"].astype(bool)
     for name in ("level", "t_end_s", *MEASURES):

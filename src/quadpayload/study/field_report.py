@@ -20,13 +20,10 @@ from quadpayload.study.field_outcomes import (
     windows,
 )
 from quadpayload.study.field_plan import FieldPlan
+from quadpayload.study.field_summary import significant
 
 TITLE = "Field study: which controller carries the payload, and how reliably"
 PAGE_TITLE = "quadpayload field study"
-
-
-def _number(value: float, digits: int = 3) -> str:
-    return "–" if value is None or not math.isfinite(value) else f"{value:.{digits}g}"
 
 
 def _rate(row) -> str:
@@ -38,8 +35,8 @@ def _median(row, measure: str) -> str:
     m = row[f"{measure}_median"]
     if not math.isfinite(m):
         return "–"
-    return (f"{_number(m)} [{_number(row[f'{measure}_low'])}, "
-            f"{_number(row[f'{measure}_high'])}]")
+    return (f"{significant(m)} [{significant(row[f'{measure}_low'])}, "
+            f"{significant(row[f'{measure}_high'])}]")
 
 
 def _setup(plan: FieldPlan, runs: pd.DataFrame) -> Section:
@@ -82,7 +79,7 @@ def findings(plan: FieldPlan, runs: pd.DataFrame, board: pd.DataFrame,
     out = []
     best = overall.iloc[0]
     out.append(f"Overall, **{best['controller']}** ranks first: success {_rate(best)}; "
-               f"median payload RMS {_number(best['payload_rms_m_median'])} m.")
+               f"median payload RMS {significant(best['payload_rms_m_median'])} m.")
     cells = board.groupby(["axis", "condition"], sort=False)
     failing = [f"{a} {c}" for (a, c), g in cells if g["successes"].sum() == 0]
     if failing:
@@ -121,7 +118,7 @@ def findings(plan: FieldPlan, runs: pd.DataFrame, board: pd.DataFrame,
             low = finite.loc[finite[f"{measure}_median"].idxmin()]
             value = low[f"{measure}_median"]
             shown = (f"{value:.1%} of the samples" if MEASURES[measure][0] == "1"
-                     else f"{_number(value)} {MEASURES[measure][0]}")
+                     else f"{significant(value)} {MEASURES[measure][0]}")
             out.append(f"The least {what}: {low['controller']} (median {shown} over its "
                        f"completed runs; success {low['success_rate']:.0%}).")
     return out
@@ -143,7 +140,7 @@ def _axis_section(axis: str, board: pd.DataFrame) -> Section:
         by = {r["condition"]: r for _, r in g.iterrows()}
         rows.append((label,
                      *(_success_cell(by[c]) for c in conditions),
-                     *(_number(by[c]["payload_rms_m_median"]) for c in conditions)))
+                     *(significant(by[c]["payload_rms_m_median"]) for c in conditions)))
     return Section(f"Axis: {axis}", [Paragraph(
         "Successes of the runs (how many did not complete), and the median payload RMS error "
         "of the completed runs."), Table(header, rows)])
@@ -153,7 +150,7 @@ def _worst(plan: FieldPlan, worst: pd.DataFrame) -> Section:
     rows = []
     for _, r in worst.iterrows():
         what = (r["message"] if r["status"] != "completed"
-                else f"payload RMS {_number(r['payload_rms_m'])} m")
+                else f"payload RMS {significant(r['payload_rms_m'])} m")
         rows.append((r["controller"], f"{r['axis']} {r['condition']}, draw {r['draw']}", what,
                      f"`quadpayload study field {plan.cli_options()} "
                      f"--show-run {r['run_id']}`"))

@@ -22,16 +22,17 @@ HEADER = ("rank", "controller", "success", "95 % CI", "median payload RMS [m]",
           "median min separation [m]", "median rotor saturation")
 
 
-def _g(value: float, digits: int = 3) -> str:
-    return "–" if not math.isfinite(value) else f"{value:.{digits}g}"
+def significant(value: float | None, digits: int = 3) -> str:
+    """A number of the field study's tables to ``digits`` significant digits; "–" for none."""
+    return "–" if value is None or not math.isfinite(value) else f"{value:.{digits}g}"
 
 
 def leaderboard_rows(overall: pd.DataFrame) -> list[tuple[str, ...]]:
     """One row per controller of a ranked overall table (``overall.csv``)."""
     return [(str(r["rank"]), r["controller"], f"{int(r['successes'])}/{int(r['runs'])}",
              f"{r['success_low']:.0%}–{r['success_high']:.0%}",
-             _g(r["payload_rms_m_median"]), _g(r["min_separation_m_median"]),
-             _g(r["saturation_share_median"], 2)) for _, r in overall.iterrows()]
+             significant(r["payload_rms_m_median"]), significant(r["min_separation_m_median"]),
+             significant(r["saturation_share_median"], 2)) for _, r in overall.iterrows()]
 
 
 def leaderboard_text(overall: pd.DataFrame) -> str:

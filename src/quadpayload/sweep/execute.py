@@ -56,29 +56,39 @@ def metric_row(result) -> dict[str, float]:
     return {name: out[name] for name in METRIC_COLUMNS}
 
 
+def simulate_rows(rows: list[dict], build, measure, threads: int | None = None) -> list[dict]:
+    """Complete one table row per run: ``build(i)`` gives row i's validated scenario or raises
+    ScenarioError (the row is then ``invalid`` with the message); the valid ones run on the
+    batch kernel, and each gets its status, message, ``t_end_s`` and ``measure(result)`` (a
+    mapping of columns). Shared by the sweep's and the field study's chunks."""
+    from quadpayload.sim.batch import simulate_batch
+
+    scenarios, where = [], []
+    for i, row in enumerate(rows):
+        row.update(status=STATUS_INVALID, message="", t_end_s=float("nan"))
+        try:
+            scenarios.append(build(i))
+            where.append(i)
+        except ScenarioError as exc:
+            row["message"] = " ".join(str(exc).split())
+    for i, result in zip(where, simulate_batch(scenarios, threads=threads), strict=True):
+        rows[i].update(status=STATUS_COMPLETED if result.completed else STATUS_DIVERGED,
+                       message=result.message,
+                       t_end_s=float(result.time[-1]) if result.time.size else 0.0,
+                       **measure(result))
+    return rows
+
+
 def run_chunk(plan: SweepPlan, run_ids: list[int], threads: int | None = None) -> pd.DataFrame:
     """Simulate runs ``run_ids`` of ``plan`` on the batch kernel; one table row per run.
 
     Invalid draws and diverged runs are rows with their status and message."""
-    from quadpayload.sim.batch import simulate_batch
-
-    rows, scenarios, where = [], [], []
+    rows, data = [], []
     for k in run_ids:
-        data, values, seed, controller = plan.scenario_data(k)
-        row = _row(plan, k, values, seed, controller, data["plant"]["model"])
-        try:
-            scenarios.append(validate(data, f"run {k}"))
-            where.append(len(rows))
-            row.update(status=STATUS_INVALID, message="", t_end_s=float("nan"))
-        except ScenarioError as exc:
-            row.update(status=STATUS_INVALID, message=" ".join(str(exc).split()),
-                       t_end_s=float("nan"))
-        rows.append(row)
-    for i, result in zip(where, simulate_batch(scenarios, threads=threads), strict=True):
-        rows[i].update(status=STATUS_COMPLETED if result.completed else STATUS_DIVERGED,
-                       message=result.message,
-                       t_end_s=float(result.time[-1]) if result.time.size else 0.0)
-        rows[i].update(metric_row(result))
+        scenario_data, values, seed, controller = plan.scenario_data(k)
+        rows.append(_row(plan, k, values, seed, controller, scenario_data["plant"]["model"]))
+        data.append(scenario_data)
+    simulate_rows(rows, lambda i: validate(data[i], f"run {run_ids[i]}"), metric_row, threads)
     df = pd.DataFrame(rows)
     for name in METRIC_COLUMNS:
         df[name] = df[name].astype(float) if name in df else float("nan")
