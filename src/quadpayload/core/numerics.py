@@ -7,6 +7,8 @@ import math
 import numpy as np
 from numba import njit
 
+from quadpayload.core import compile_cache
+
 # LLVM fast-math flags that allow reassociation (vectorised reductions) and fused multiply-add
 # but keep NaN and infinity semantics, so that the divergence check still sees a non-finite state.
 FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
@@ -14,7 +16,16 @@ FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
 
 def kernel(**options):
     """Decorator for every function of the compiled hot path: ``numba.njit`` with an on-disk
-    cache (a second process does not recompile) and without numba's reference counting.
+    cache keyed on the kernel sources (a second process does not recompile, an edit to any
+    kernel does: :mod:`quadpayload.core.compile_cache`) and without numba's reference counting.
+
+    Two ways to be called. A part's kernels (``forceinline=True``) are compiled once per
+    signature, cached on their own and linked into every integrator that calls them, where
+    LLVM inlines them: a combination of parts compiles only what it does not share with one
+    compiled before. Small helpers (``inline="always"``) are inlined into the kernel that
+    calls them before typing, since a compiled function of their own costs more to build than
+    typing them again, and since under ``_nrt=False`` a compiled function may return only an
+    array it was given, not a field of a bundle.
 
     The kernels never allocate: every array they touch is allocated once in Python. With
     reference counting on, numba emits atomic increments and decrements for every array that
@@ -23,12 +34,14 @@ def kernel(**options):
     to allocate would fail to compile, not misbehave. ``error_model="numpy"``: a float division
     by zero gives inf/nan (which the divergence check reports) instead of a Python exception,
     whose test in every division would keep loops from vectorising.
-    Functions marked ``inline="always"`` are lowered with their caller's flags, so every kernel
-    gets the same ones.
+    Every kernel gets the same flags.
     """
     options.setdefault("fastmath", FASTMATH)
-    options.setdefault("cache", True)
-    return njit(_nrt=False, error_model="numpy", **options)
+    cache = options.pop("cache", True)
+    jit = njit(_nrt=False, error_model="numpy", cache=False, **options)
+    if not cache or options.get("inline") == "always":  # an IR-inlined function is never called
+        return jit
+    return lambda fn: compile_cache.enable(jit(fn))
 
 
 @kernel(inline="always")

@@ -1,0 +1,79 @@
+"""numba's on-disk cache for the package's kernels, keyed on the source of every kernel.
+
+numba stamps a cached function with its own file's modification time and size. A kernel's
+compiled code also holds every function it calls or inlines and every module-level constant it
+reads (``layout.py``'s indices, another part's kernel), so an edit in one of those files would
+leave the caller's cached code stale. Here the stamp of every kernel is a hash of the bytes of
+all the kernel sources (:data:`KERNEL_SOURCES`) beside numba's own stamp: an edit to any of
+them recompiles whatever is cached. The cache lives where numba would put it
+(``NUMBA_CACHE_DIR`` if set, else the ``__pycache__`` beside the source, else the user-wide
+cache directory).
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+from pathlib import Path
+
+from numba.core import caching
+
+_PACKAGE = Path(__file__).resolve().parent.parent
+
+# the files whose source a compiled kernel may hold: every module of core/ and the engine
+KERNEL_SOURCES = ("core", "sim/engine.py")
+
+
+def kernel_source_files(package: Path = _PACKAGE) -> list[Path]:
+    """The kernel sources of the package at ``package``, sorted (what :func:`source_hash`
+    reads)."""
+    files = []
+    for entry in KERNEL_SOURCES:
+        path = package / entry
+        files.extend(sorted(path.rglob("*.py")) if path.is_dir() else [path])
+    return files
+
+
+@functools.cache
+def source_hash(package: Path = _PACKAGE) -> str:
+    """SHA-256 of the kernel sources' relative paths and bytes: the stamp of every cached
+    kernel of this process (computed once: the sources a process compiled from are the ones it
+    imported)."""
+    digest = hashlib.sha256()
+    for path in kernel_source_files(package):
+        digest.update(path.relative_to(package).as_posix().encode())
+        digest.update(b"\0")
+        digest.update(path.read_bytes())
+        digest.update(b"\0")
+    return digest.hexdigest()
+
+
+def _stamped(locator: type) -> type:
+    """``locator`` with the kernel sources' hash as its source stamp."""
+
+    class Stamped(locator):
+        def get_source_stamp(self):
+            # numba's own stamp too: a kernel outside the package is stamped by its own file
+            return source_hash(), super().get_source_stamp()
+
+    Stamped.__name__ = Stamped.__qualname__ = f"SourceHashed{locator.__name__}"
+    return Stamped
+
+
+class _KernelCacheImpl(caching.CompileResultCacheImpl):
+    _locator_classes = [_stamped(c) for c in caching.CompileResultCacheImpl._locator_classes]
+
+
+class KernelCache(caching.FunctionCache):
+    """numba's function cache with the kernel sources' hash as the stamp of every entry."""
+
+    _impl_class = _KernelCacheImpl
+
+
+def enable(dispatcher):
+    """Give ``dispatcher`` (a ``numba.njit`` dispatcher created with ``cache=False``) the
+    on-disk cache keyed on the kernel sources; returns it. Under ``NUMBA_DISABLE_JIT=1`` njit
+    hands back the Python function itself, which is returned as it is."""
+    if hasattr(dispatcher, "py_func"):
+        dispatcher._cache = KernelCache(dispatcher.py_func)
+    return dispatcher
