@@ -12,9 +12,9 @@ from numba.extending import overload
 from quadpayload.core.numerics import FASTMATH
 from quadpayload.core.stages import _part_of_type, part_of
 
-# the generic functions are compiled as functions of their own (numba's IR-level inlining of an
-# overload processes the part's kernel several times over: minutes of compilation per
-# combination of parts) and marked for LLVM to inline (a call would pass every bundle by value)
+# the generic functions are compiled as functions of their own, marked for LLVM to inline (a
+# call would pass every bundle by value); the part's kernel they call is a compiled, cached
+# function of its own too (numerics.kernel), which LLVM inlines in turn
 _INLINED = {"forceinline": True, "fastmath": FASTMATH, "error_model": "numpy"}
 
 

@@ -15,7 +15,7 @@ from quadpayload.core.wind.field import add_wind_drag, wind_series, wind_velocit
 StillAirParams = namedtuple("StillAirParams", [])
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def _forces(p, t, y, fext, payload_force):
     pass
 
@@ -37,7 +37,7 @@ class StillAir(Environment):
 NONE = register(StillAir())
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def _wind_forces(p, t, y, fext, payload_force):
     # air-relative linear drag, -K (v - w) = -K v + K w: the plants already apply -K v, so the
     # wind adds K w to each quad and c_L w to the payload (docs/wind.md)

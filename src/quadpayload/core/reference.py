@@ -115,7 +115,7 @@ def payload_references(s, times: np.ndarray, start: np.ndarray | None = None) ->
     return out
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def _reference(p, t, out):
     quad_references(t, p.traj, p.offsets, out)
     if p.smooth_start > 0.0:

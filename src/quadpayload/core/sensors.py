@@ -170,7 +170,7 @@ def _hold(p, work, meas, meas_trig, n):
                 work.held_offset[i, a] = meas[o + a]
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def _sense(p, t, y, trig, work, meas, meas_trig):
     # measurement = true state at t + the error sample held at t; then the filters, then the
     # dropouts. The payload's states are not measured (a controller that reads them reads the
@@ -197,7 +197,7 @@ def _sense(p, t, y, trig, work, meas, meas_trig):
         _hold(p, work, meas, meas_trig, n)
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def _diagnostics(p, t, meas, meas_trig, work, out):
     # what the controller was given: the measured groups, the neighbours' mean offset (the
     # measured one, or the one the formation terms form from the measured positions) and

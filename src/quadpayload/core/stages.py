@@ -18,7 +18,8 @@ instance with :func:`register`. A part declares, in one place:
   vector (plant, controller and actuators parts; see below),
 - ``check_scenario(scenario)``: refuses, at validation, a scenario it cannot be built for,
 - ``diagnostics``: the per-quad quantities it logs (:class:`Diagnostic`: name, width, units),
-- its compiled functions (``kernel(inline="always")``), returned by the ``*_kernel`` methods.
+- its compiled functions (``kernel(forceinline=True)``: compiled and cached on their own,
+  inlined by LLVM), returned by the ``*_kernel`` methods.
 
 The closed-loop state vector is ``y = [plant | controller | actuators]``: the plant's
 ``n_plant`` states (the quads' 12 each first, layout.py), then the controller's ``n_z`` (the
@@ -255,22 +256,22 @@ class Environment(Part):
         raise NotImplementedError
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def _unused_sense(p, t, y, trig, work, meas, meas_trig):
     """Never called: the engine hands a pass-through part's input on itself."""
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def _no_sensor_diagnostics(p, t, meas, meas_trig, work, out):
     """A sensors part that logs nothing."""
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def _unused_actuate(p, t, u_cmd, x, work, u, x_rate):
     """Never called: the engine hands a pass-through part's input on itself."""
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def _no_actuator_diagnostics(p, t, u_cmd, x, work, u, out):
     """An actuators part that logs nothing."""
 

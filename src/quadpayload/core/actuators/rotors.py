@@ -109,7 +109,7 @@ def _made(f, f_max, t, p, i, k):
     return f
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def _actuate(p, t, u_cmd, x, work, u, x_rate):
     fm = p.f_max
     for i in range(p.n):
@@ -129,7 +129,7 @@ def _actuate(p, t, u_cmd, x, work, u, x_rate):
         u[i, 3] = u4
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def _diagnostics(p, t, u_cmd, x, work, u, out):
     fm = p.f_max
     for i in range(p.n):

@@ -161,7 +161,7 @@ def _desired_direction(p, t, i, cx, cy, cz):
     return qx, qy, qz, (wx - along * qx) / nv, (wy - along * qy) / nv, (wz - along * qz) / nv
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def _control(p, t, meas, trig, ref, z, work, plant, plant_work, u, z_rate):
     n = p.n
     qp = p.quad
@@ -253,7 +253,7 @@ def _control(p, t, meas, trig, ref, z, work, plant, plant_work, u, z_rate):
                 break
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def _diagnostics(p, t, meas, trig, ref, z, work, plant, plant_work, u, out):
     for i in range(p.n):
         for a in range(3):

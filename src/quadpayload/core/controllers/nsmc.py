@@ -132,7 +132,7 @@ NSMCWork = namedtuple("NSMCWork", SURFACE_WORK_FIELDS + ("e_sum", "varpi", "sigm
 NETWORK = FORCE_ESTIMATES["network"]
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def _control(p, t, meas, trig, ref, z, work, plant, plant_work, u, z_rate):
     n = u.shape[0]
     sp = p.surf
@@ -214,7 +214,7 @@ def _network_force(work, sp, m, n):
         work.force_hat[i, ax3] = m * (sp.a31 * r[3] + sp.a33 * r[4]) / sp.a31
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def _diagnostics(p, t, y, trig, ref, z, work, plant, plant_work, u, out):
     surface_diagnostics(y, trig, u, p.surf, work, plant, plant_work, False, z, p.h, p.gamma,
                         out)

@@ -17,14 +17,14 @@ class NoControlConfig(ControllerSection):
     kind: Literal["none"] = "none"
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def _control(p, t, meas, trig, ref, z, work, plant, plant_work, u, z_rate):
     for i in range(u.shape[0]):
         for k in range(4):
             u[i, k] = 0.0
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def _diagnostics(p, t, meas, trig, ref, z, work, plant, plant_work, u, out):
     pass
 

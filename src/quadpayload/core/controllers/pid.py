@@ -99,7 +99,7 @@ def _clip(x, limit):
     return min(limit, max(-limit, x))
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def _control(p, t, meas, trig, ref, z, work, plant, plant_work, u, z_rate):
     qp = p.quad
     m = qp.m
@@ -153,7 +153,7 @@ def _control(p, t, meas, trig, ref, z, work, plant, plant_work, u, z_rate):
         work.saturated[i] = 1.0 if sat else 0.0
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def _diagnostics(p, t, meas, trig, ref, z, work, plant, plant_work, u, out):
     for i in range(u.shape[0]):
         out[i, 0] = work.attitude_d[i, 0]

@@ -162,7 +162,7 @@ def _control_paper(p, t, meas, trig, ref, z, work, plant, plant_work, u):
     # such, so it is not formed here, in every stage
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def _control_paper_entry(p, t, meas, trig, ref, z, work, plant, plant_work, u, z_rate):
     ep = p.ext
     n = u.shape[0]
@@ -177,7 +177,7 @@ def _control_paper_entry(p, t, meas, trig, ref, z, work, plant, plant_work, u, z
         extension_rates(meas, trig, ref, z, work.s, ep, plant.quad, work, u, n, z_rate)
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def _control_state_forces(p, t, meas, trig, ref, z, work, plant, plant_work, u, z_rate):
     """On a plant whose forces follow from the state: the true forces of the measured state."""
     n = u.shape[0]
@@ -198,7 +198,7 @@ def _control_state_forces(p, t, meas, trig, ref, z, work, plant, plant_work, u, 
         extension_rates(meas, trig, ref, z, work.s, ep, qp, work, u, n, z_rate)
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def _diagnostics_paper(p, t, y, trig, ref, z, work, plant, plant_work, u, out):
     # the f this law used is the true f under the solved inputs
     surface_diagnostics(y, trig, u, p.surf, work, plant, plant_work, True, z, 0, 0.0, out)

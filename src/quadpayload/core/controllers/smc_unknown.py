@@ -60,7 +60,7 @@ SMCUnknownParams = namedtuple("SMCUnknownParams", [
 SMCUnknownWork = namedtuple("SMCUnknownWork", SURFACE_WORK_FIELDS)
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def _control(p, t, meas, trig, ref, z, work, plant, plant_work, u, z_rate):
     n = u.shape[0]
     sp = p.surf

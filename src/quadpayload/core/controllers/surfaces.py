@@ -335,7 +335,7 @@ def inputs_from_drift_model(q, cs, fx, fy, fz, qp, sp, b, fm, u_i):
     inputs_from_model(b, fm, sp, g1, g3, g5, g6, r_x, r_y, u_i, True)
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def model_diagnostics(p, t, y, trig, ref, z, work, plant, plant_work, u, out):
     """The diagnostics kernel of a surface controller without a network whose model f is its
     own (work.fmodel): SMC unknown, SMC known where the forces follow from the state."""

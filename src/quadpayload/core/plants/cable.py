@@ -112,17 +112,17 @@ def cable_potential_energy(y, p, n):
     return energy
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def _prepare(p, y, work):
     attitude_trig(y, p.n, work.trig)
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def _forces(p, t, y, u, work):
     cable_forces(t, y, p.cable, work.fext, work.tension, work.pay_force)
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def _derivative(p, env, t, y, u, work, dy):
     n = p.n
     cable_forces(t, y, p.cable, work.fext, work.tension, work.pay_force)
@@ -135,7 +135,7 @@ def _derivative(p, env, t, y, u, work, dy):
         dy[off + 3 + a] = work.pay_force[a] * inv_ml
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def _diagnostics(p, y, u, work, out):
     for i in range(p.n):
         out[i, 0] = work.tension[i]

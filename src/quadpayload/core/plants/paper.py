@@ -75,17 +75,17 @@ def paper_forces(u, p, fext):
         fext[i, 2] = sin_alpha * (sum_z - u[i, 0]) - weight
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def _prepare(p, y, work):
     attitude_trig(y, p.n, work.trig)
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def _forces(p, t, y, u, work):
     paper_forces(u, p, work.fext)
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def _derivative(p, env, t, y, u, work, dy):
     """R6: all inputs are known before the interconnection forces are formed."""
     paper_forces(u, p, work.fext)
@@ -93,7 +93,7 @@ def _derivative(p, env, t, y, u, work, dy):
     quads_derivative(p.quad, y, work.trig, u, work.fext, p.n, dy)
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def _diagnostics(p, y, u, work, out):
     pass
 
