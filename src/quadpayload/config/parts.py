@@ -204,9 +204,9 @@ class ControllerSection(Section):
 
     Each controller module declares its own subclass, with its own keys, and registers it with
     its part (:func:`quadpayload.core.stages.register`); ``controller.kind`` selects the section.
-    Keys that belong to another registered controller are ignored (a scenario or a sweep can
-    switch ``controller.kind`` on a base that sets another controller's keys); keys that no
-    controller knows are refused.
+    Keys that belong to another registered controller are dropped (:func:`foreign_keys`: a
+    scenario or a sweep can switch ``controller.kind`` on a base that sets another controller's
+    keys); keys that no controller knows are refused.
     """
 
     kind: str
@@ -247,6 +247,19 @@ def _section_keys(section: type[ControllerSection]) -> set[str]:
     return keys
 
 
+def foreign_keys(value) -> list[str]:
+    """The keys of a controller mapping that its ``kind`` does not have but another registered
+    controller does: validation drops them. [] for a value that is not a mapping or whose kind
+    is not registered (validation refuses those)."""
+    sections = controller_sections()
+    kind = value.get("kind", DEFAULT_CONTROLLER) if isinstance(value, dict) else None
+    if not isinstance(kind, str) or kind not in sections:
+        return []
+    own = _section_keys(sections[kind])
+    others = set().union(*(_section_keys(s) for k, s in sections.items() if k != kind))
+    return [k for k in value if k not in own and k in others]
+
+
 def _controller_section(value):
     if isinstance(value, ControllerSection):
         return value
@@ -257,12 +270,10 @@ def _controller_section(value):
     if not isinstance(kind, str) or kind not in sections:
         raise ValueError(f"controller.kind: {kind!r} is not a registered controller; "
                          f"allowed: {', '.join(repr(k) for k in sections)}")
-    section = sections[kind]
-    own = _section_keys(section)
-    others = set().union(*(_section_keys(s) for k, s in sections.items() if k != kind))
-    data = {k: v for k, v in value.items() if k in own or k not in others}
+    dropped = foreign_keys(value)
+    data = {k: v for k, v in value.items() if k not in dropped}
     data["kind"] = kind
-    return section.model_validate(data)
+    return sections[kind].model_validate(data)
 
 
 def _default_controller() -> ControllerSection:
