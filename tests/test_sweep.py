@@ -28,7 +28,7 @@ SWEEP = {
     "controllers": ["smc_known", "nsmc"],
     "runs": 3,
     "seed": 5,
-    "set": {"sim.t_final": 1.0, "controller.hidden_units": 4},
+    "set": {"sim.t_final": 1.0},
     "vary": {"controller.lambda": [0.6, 0.9],
              "payload.mass": {"uniform": {"low": 0.2, "high": 1.4}},
              "controller.nominal.mass": {"normal": {"mean": 1.1, "std": 0.1}}},
