@@ -239,7 +239,10 @@ def test_dotted_keys_index_lists():
 
 @pytest.mark.parametrize("sid", SHIPPED)
 def test_show_output_round_trips(tmp_path, sid):
-    original = load_scenario(sid, {"controller.eta": [1, 2, 3, 4], "sim.t_final": 3})
+    overrides = {"sim.t_final": 3}
+    if "eta" in type(load_scenario(sid).controller).model_fields:  # a list-valued gain
+        overrides["controller.eta"] = [1, 2, 3, 4]
+    original = load_scenario(sid, overrides)
     path = tmp_path / "shown.yaml"
     path.write_text(scenario_yaml(original))
     again = load_scenario(path)

@@ -206,7 +206,8 @@ class ControllerSection(Section):
     its part (:func:`quadpayload.core.stages.register`); ``controller.kind`` selects the section.
     Keys that belong to another registered controller are dropped (:func:`foreign_keys`: a
     scenario or a sweep can switch ``controller.kind`` on a base that sets another controller's
-    keys); keys that no controller knows are refused.
+    keys), unless the user typed them (``config.given``); keys that no controller knows are
+    refused.
     """
 
     kind: str

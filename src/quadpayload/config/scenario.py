@@ -2,7 +2,8 @@
 
 A scenario is a YAML mapping of the sections of :class:`~quadpayload.config.schema.Scenario`.
 A file may start from another with ``extends: <shipped id or path>``; its own keys are merged
-over it.
+over it. Keys of another controller kind are dropped where inherited and refused where typed
+(:mod:`quadpayload.config.given`).
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from typing import Annotated, Any, get_args, get_origin
 import yaml
 from pydantic import BaseModel, Tag, ValidationError
 
+from quadpayload.config.given import check_given, given_keys
 from quadpayload.config.parts import ControllerSection, check_parts, controller_sections
 from quadpayload.config.schema import InitialState, Scenario
 from quadpayload.config.sensing import check_scenario as check_sensing
@@ -55,37 +57,50 @@ def read_yaml_mapping(text: str, origin: str, what: str = "a scenario",
     return data
 
 
-def _raw(source: str | Path, seen: tuple[tuple[str, str], ...] = (),
-         base_dir: Path | None = None) -> dict[str, Any]:
-    """The merged mapping of a shipped id or a YAML path, ``extends`` resolved.
+def _read(source: str | Path, base_dir: Path | None = None
+          ) -> tuple[dict[str, Any], str, str, Path | None]:
+    """The own mapping of a shipped id or a YAML path (``extends`` still in it), its origin for
+    messages, what identifies it in an ``extends`` chain, and the folder of a file (None for a
+    shipped id).
 
-    A relative ``extends`` path is looked up beside the file that names it first, then in the
-    working directory.
+    A relative path is looked up in ``base_dir`` first (the folder of the file that extends it),
+    then in the working directory.
     """
     source = str(source)
     if source in shipped_ids():
         text = (resources.files("quadpayload.config") / "scenarios" / f"{source}.yaml").read_text()
-        origin, key, here = f"scenario '{source}'", source, None
-    else:
-        path = Path(source)
-        if base_dir is not None and not path.is_absolute() and (base_dir / path).is_file():
-            path = base_dir / path
-        if not path.is_file():
-            raise ScenarioError(f"scenario '{source}': no such file, and not a shipped id "
-                                f"(shipped: {', '.join(shipped_ids())})")
-        try:
-            text = path.read_text()
-        except (OSError, UnicodeDecodeError) as exc:
-            raise ScenarioError(f"{path}: cannot read the scenario file: {exc}") from None
-        origin, key, here = str(path), str(path.resolve()), path.parent
+        return read_yaml_mapping(text, f"scenario '{source}'"), f"scenario '{source}'", source, None
+    path = Path(source)
+    if base_dir is not None and not path.is_absolute() and (base_dir / path).is_file():
+        path = base_dir / path
+    if not path.is_file():
+        raise ScenarioError(f"scenario '{source}': no such file, and not a shipped id "
+                            f"(shipped: {', '.join(shipped_ids())})")
+    try:
+        text = path.read_text()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScenarioError(f"{path}: cannot read the scenario file: {exc}") from None
+    return read_yaml_mapping(text, str(path)), str(path), str(path.resolve()), path.parent
+
+
+def _raw(source: str | Path, seen: tuple[tuple[str, str], ...] = (),
+         base_dir: Path | None = None) -> dict[str, Any]:
+    """The merged mapping of a shipped id or a YAML path, ``extends`` resolved."""
+    data, origin, key, here = _read(source, base_dir)
     if key in (k for k, _ in seen):
-        chain = " -> ".join([name for _, name in seen] + [source])
+        chain = " -> ".join([name for _, name in seen] + [str(source)])
         raise ScenarioError(f"{origin}: 'extends' forms a cycle: {chain}")
-    data = read_yaml_mapping(text, origin)
+    return _extended(data, seen + ((key, str(source)),), here)
+
+
+def _extended(data: dict[str, Any], seen: tuple[tuple[str, str], ...] = (),
+              here: Path | None = None) -> dict[str, Any]:
+    """A scenario's own mapping merged over its ``extends`` (found from folder ``here``)."""
+    data = dict(data)
     base = data.pop("extends", None)
     if base is None:
-        return data
-    return deep_merge(_raw(base, seen + ((key, source),), here), data)
+        return copy.deepcopy(data)
+    return deep_merge(_raw(base, seen, here), data)
 
 
 def deep_merge(base: dict, over: dict) -> dict:
@@ -324,7 +339,18 @@ def load_scenario(source: str | Path | dict, overrides: dict[str, Any] | None = 
         An override of ``formation.n`` drops inherited ``initial.quad_positions`` of another
         length (every quad then starts on the ground under its formation position), unless the
         overrides set the positions too.
+
+    Keys of another controller kind than the one selected are dropped where the scenario
+    inherits them through ``extends``, and refused where they are typed: in the overrides, in
+    the mapping, or in the file (a YAML path; a shipped id is a base, not typed by the user).
     """
+    return validate(*merged_scenario(source, overrides))
+
+
+def merged_scenario(source: str | Path | dict, overrides: dict[str, Any] | None = None
+                    ) -> tuple[dict[str, Any], str]:
+    """The mapping that :func:`load_scenario` validates (``extends`` and ``overrides`` applied,
+    the typed keys checked) and its origin for messages."""
     if not isinstance(source, (str, Path, dict)):
         raise ScenarioError(f"a scenario is a shipped id, a YAML path or a mapping, got "
                             f"{type(source).__name__}")
@@ -332,18 +358,24 @@ def load_scenario(source: str | Path | dict, overrides: dict[str, Any] | None = 
                                       and all(isinstance(k, str) for k in overrides)):
         raise ScenarioError("overrides: a mapping of dotted keys (str) to values, e.g. "
                             "{'sim.t_final': 10}")
+    overrides = overrides or {}
     if isinstance(source, dict):
-        data, origin = copy.deepcopy(source), "scenario"
-        base = data.pop("extends", None)
-        if base is not None:
-            data = deep_merge(_raw(base), data)
+        own, origin = source, "scenario"
+        data = _extended(source)
     else:
-        data, origin = _raw(source), f"scenario '{source}'"
+        own, _, ident, here = _read(source)
+        data, origin = _extended(own, ((ident, str(source)),), here), f"scenario '{source}'"
         data.setdefault("name", Path(str(source)).stem)
-    for key, value in (overrides or {}).items():
+        if here is None:  # a shipped scenario: its keys are a base, not typed by the user
+            own = {}
+    for key, value in overrides.items():
         set_dotted(data, key, value)
-    _fit_start_to_team(data, overrides or {})
-    return validate(data, origin)
+    _fit_start_to_team(data, overrides)
+    try:
+        check_given(data, given_keys(own, overrides))
+    except ValueError as exc:
+        raise ScenarioError(f"{origin}: {exc}") from None
+    return data, origin
 
 
 def _fit_start_to_team(data: dict, overrides: dict[str, Any]) -> None:
