@@ -1,22 +1,28 @@
 """A key the user types (a ``--set``, an override mapping, the mapping or the YAML file given as
 the scenario) is never dropped: one of another controller kind is refused in one line naming
 the kind that has it, before anything runs. Keys of another kind that a scenario inherits through
-``extends`` are dropped."""
+``extends`` are dropped, and ``quadpayload show`` names them."""
 
 from __future__ import annotations
 
 import pytest
+import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from quadpayload import ScenarioError, load_scenario
 from quadpayload.config.parts import controller_sections
+from quadpayload.config.scenario import scenario_yaml
 from quadpayload.sweep.plan import plan_sweep
 from quadpayload.sweep.spec import SweepError
 
 GAMMA = "controller.gamma is a key of nsmc; this scenario's controller.kind is smc_known"
 BOGUS = ("controller.input_scale.bogus: unknown key; controller.input_scale (a key of nsmc) "
          "has: position, velocity, angle, rate; this scenario's controller.kind is smc_known")
+# what cable-geometric inherits from cable-nsmc and paper-smc-known and geometric does not have
+GEOMETRIC_DROPPED = ("# dropped (inherited keys of other controllers; controller.kind is "
+                     "geometric): controller.gains, controller.hidden_units, controller.gamma, "
+                     "controller.k_n")
 
 
 @pytest.mark.parametrize("argv, line", [
@@ -75,6 +81,23 @@ def test_inherited_keys_of_another_kind_are_still_dropped(tmp_path):
     assert load_scenario("cable-geometric").controller.kind == "geometric"
     mapping = load_scenario({"extends": "paper-nsmc", "controller": {"kind": "pid"}})
     assert mapping.controller.kind == "pid"
+
+
+def test_show_names_the_dropped_inherited_keys(run_cli, tmp_path):
+    code, out, err = run_cli("show", "cable-geometric")
+    assert code == 0 and err == ""
+    assert out.splitlines()[0] == GEOMETRIC_DROPPED
+    # the comment keeps the output a scenario that loads back
+    assert yaml.safe_load(out) == yaml.safe_load(scenario_yaml(load_scenario("cable-geometric")))
+    path = tmp_path / "shown.yaml"
+    path.write_text(out)
+    assert load_scenario(path) == load_scenario("cable-geometric")
+    code, out, _ = run_cli("show", "paper-nsmc", "--set", "controller.kind=pid")
+    assert code == 0 and out.splitlines()[0] == (
+        "# dropped (inherited keys of other controllers; controller.kind is pid): "
+        "controller.gains, controller.hidden_units, controller.gamma, controller.k_n")
+    code, out, _ = run_cli("show", "paper-nsmc")
+    assert code == 0 and not out.startswith("#")
 
 
 def test_a_sweeps_set_key_of_another_kind_is_refused():

@@ -1,23 +1,38 @@
-"""``quadpayload show SCENARIO``: the fully resolved scenario as YAML that loads back."""
+"""``quadpayload show SCENARIO``: the fully resolved scenario as YAML that loads back, after a
+comment naming the inherited keys of another controller kind that were dropped."""
 
 from __future__ import annotations
 
 import argparse
 
 from quadpayload.cli.app import EXIT_OK
-from quadpayload.cli.arguments import add_scenario_arguments, scenario_from_args
+from quadpayload.cli.arguments import add_scenario_arguments
 
 
 def add_show(commands) -> None:
     p = commands.add_parser("show", help="print the fully resolved scenario as YAML",
                             description="Print the scenario with extends and --set resolved and "
-                                        "every default filled in, as YAML that loads back.")
+                                        "every default filled in, as YAML that loads back; a "
+                                        "first comment names the inherited keys of another "
+                                        "controller kind, which are dropped.")
     add_scenario_arguments(p)
     p.set_defaults(func=cmd_show)
 
 
 def cmd_show(args: argparse.Namespace) -> int:
-    from quadpayload.config.scenario import scenario_yaml
+    from quadpayload.config.parts import foreign_keys
+    from quadpayload.config.scenario import (
+        merged_scenario,
+        parse_overrides,
+        scenario_yaml,
+        validate,
+    )
 
-    print(scenario_yaml(scenario_from_args(args)), end="")
+    data, origin = merged_scenario(args.scenario, parse_overrides(args.overrides))
+    scenario = validate(data, origin)
+    dropped = foreign_keys(data.get("controller"))
+    if dropped:
+        print(f"# dropped (inherited keys of other controllers; controller.kind is "
+              f"{scenario.controller.kind}): {', '.join(f'controller.{k}' for k in dropped)}")
+    print(scenario_yaml(scenario), end="")
     return EXIT_OK
