@@ -18,8 +18,11 @@ _MARKDOWN_INTRO = """\
 Every key a scenario takes, by section, as a scenario file and `--set KEY=VALUE` name it (dotted;
 `[]` marks the items of a list). The defaults are the paper's section 4; a range holds for every
 number of the value; unit `1` is dimensionless, `mixed` differs per component (see the
-description). Keys listed under a kind (`controller.kind: nsmc`) belong to that kind; keys of
-another kind are ignored. `quadpayload show <id>` prints a scenario with all of them resolved,
+description). Keys listed under a kind (`controller.kind: nsmc`) belong to that kind. A key of
+another kind is refused where you type it (in your scenario file, a `--set`, the overrides of
+`load_scenario`); keys of another controller kind that a scenario inherits through `extends` are
+dropped, so that it can switch `controller.kind` on a base written for another controller.
+`quadpayload show <id>` prints a scenario with all of them resolved and names the dropped ones,
 `quadpayload keys SECTION` one section. Frames, units and signs: [conventions.md](conventions.md).
 """
 

@@ -212,8 +212,9 @@ class Scenario(Section):
     plant: PlantConfig = PlantConfig()
     controller: ControllerConfig = Field(
         default_factory=_default_controller,
-        description="a registered controller (docs/extending.md); each kind has its own keys, "
-                    "and keys of another kind are ignored")
+        description="a registered controller (docs/extending.md); each kind has its own keys; "
+                    "those of another kind are refused, or dropped where inherited through "
+                    "extends")
     sensors: SensorsConfig = SensorsConfig()
     actuators: ActuatorsConfig = ActuatorsConfig()
     environment: EnvironmentConfig = EnvironmentConfig()
