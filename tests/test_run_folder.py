@@ -3,7 +3,6 @@ loads; interrupts and kills during a run or its write leave nothing that lies.""
 
 from __future__ import annotations
 
-import os
 import random
 import signal
 import subprocess
@@ -14,6 +13,7 @@ from pathlib import Path
 import pytest
 
 from quadpayload import load_result, load_scenario, simulate
+from quadpayload.sim.lock import FolderBusy
 from quadpayload.sim.store import LOCK, MANIFEST, ResultError
 
 SHORT = {"sim.t_final": 0.2}
@@ -52,13 +52,19 @@ def test_an_interrupted_folder_and_a_temporary_file_are_refused(two_runs, tmp_pa
 
 
 def test_a_second_writer_is_refused_while_the_first_holds_the_lock(two_runs, tmp_path):
+    import fcntl
+
     a, _ = two_runs
-    tmp_path.joinpath(LOCK).write_text(str(os.getppid()))     # a live process
-    with pytest.raises(ResultError, match="another run"):
-        a.save(tmp_path)
-    tmp_path.joinpath(LOCK).write_text("999999999")           # a process that is gone
+    with open(tmp_path / LOCK, "w") as held:              # another writer's lock
+        fcntl.flock(held, fcntl.LOCK_EX)
+        with pytest.raises(FolderBusy, match="is writing this folder"):
+            a.save(tmp_path)
+    assert not (tmp_path / MANIFEST).exists()
+    tmp_path.joinpath(LOCK).write_text("999999999")       # left by a killed writer: no lock
     a.save(tmp_path)
     assert not tmp_path.joinpath(LOCK).exists()
+    load_result(tmp_path)
+    tmp_path.joinpath(LOCK).write_text("999999999")       # beside a whole run, it is whole
     load_result(tmp_path)
 
 

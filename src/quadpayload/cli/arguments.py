@@ -4,6 +4,7 @@ folder, a result file, positive numbers and figure formats, each parsed or check
 from __future__ import annotations
 
 import argparse
+from contextlib import contextmanager
 from pathlib import Path
 
 from quadpayload.cli.app import CliError
@@ -74,6 +75,24 @@ def make_out_folder(out: Path) -> None:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise CliError(f"--out {out}: cannot create the folder: {exc.strerror or exc}") from None
+
+
+@contextmanager
+def writing_out(out: Path):
+    """Hold the ``--out`` folder's writer lock (:mod:`quadpayload.sim.lock`) around a command's
+    work, taken before anything runs. A folder another process is writing, one that cannot be
+    written (read-only, no permission) and a write that fails are each one line, exit
+    code 2."""
+    from quadpayload.sim.lock import FolderBusy, folder_lock
+
+    try:
+        with folder_lock(out):
+            yield
+    except FolderBusy as exc:
+        raise CliError(f"--out {exc}") from None
+    except OSError as exc:
+        where = "in the folder" if exc.filename in (None, str(out)) else exc.filename
+        raise CliError(f"--out {out}: cannot write {where}: {exc.strerror or exc}") from None
 
 
 def positive_float(text: str) -> float:

@@ -9,12 +9,13 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from quadpayload.cli.app import EXIT_DIVERGED, EXIT_OK, PROG, CliError
+from quadpayload.cli.app import EXIT_DIVERGED, EXIT_OK, PROG
 from quadpayload.cli.arguments import (
     add_scenario_arguments,
     make_out_folder,
     out_path,
     scenario_from_args,
+    writing_out,
 )
 
 
@@ -33,18 +34,11 @@ def cmd_run(args: argparse.Namespace) -> int:
     scenario = scenario_from_args(args)
     out: Path = args.out
     make_out_folder(out)
+    with writing_out(out):   # a second run into the folder is refused before it simulates
+        from quadpayload.sim.simulation import simulate
 
-    from quadpayload.sim.simulation import simulate
-
-    result = simulate(scenario, progress=not args.quiet)
-    from quadpayload.sim.store import ResultError
-
-    try:
+        result = simulate(scenario, progress=not args.quiet)
         written = result.save(out)
-    except ResultError as exc:   # another run is writing the folder
-        raise CliError(f"--out {exc}") from None
-    except OSError as exc:
-        raise CliError(f"--out {out}: cannot write the results: {exc}") from None
     metrics = json.loads(written[1].read_text())
     print(run_summary(scenario.name, result.message, result.wall_time_s,
                       float(result.time[-1]) if result.time.size else 0.0, written, metrics))

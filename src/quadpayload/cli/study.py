@@ -7,7 +7,11 @@ from __future__ import annotations
 import argparse
 
 from quadpayload.cli.app import EXIT_OK, CliError
-from quadpayload.cli.arguments import add_chunked_run_arguments, make_out_folder
+from quadpayload.cli.arguments import (
+    add_chunked_run_arguments,
+    make_out_folder,
+    writing_out,
+)
 
 
 def _labels(text: str) -> tuple[str, ...]:
@@ -61,9 +65,10 @@ def cmd_study(args: argparse.Namespace) -> int:
         raise CliError("study: --out DIR is required (unless --show-run K)")
     make_out_folder(args.out)
     try:
-        outcome = run_field_study(plan, args.out, scheduler=args.scheduler,
-                                  workers=args.workers, chunk_size=args.chunk_size,
-                                  progress=not args.quiet, report=not args.no_report)
+        with writing_out(args.out):
+            outcome = run_field_study(plan, args.out, scheduler=args.scheduler,
+                                      workers=args.workers, chunk_size=args.chunk_size,
+                                      progress=not args.quiet, report=not args.no_report)
     except SweepError as exc:
         raise CliError(str(exc)) from None
     runs = outcome.runs

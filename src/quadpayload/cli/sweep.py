@@ -7,7 +7,11 @@ import argparse
 from pathlib import Path
 
 from quadpayload.cli.app import EXIT_OK, CliError
-from quadpayload.cli.arguments import add_chunked_run_arguments, make_out_folder
+from quadpayload.cli.arguments import (
+    add_chunked_run_arguments,
+    make_out_folder,
+    writing_out,
+)
 
 
 def add_sweep(commands) -> None:
@@ -37,9 +41,10 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         if args.out is None:
             raise CliError("sweep: --out DIR is required (unless --show-run K)")
         make_out_folder(args.out)
-        outcome = run_sweep(plan, args.out, scheduler=args.scheduler, workers=args.workers,
-                            chunk_size=args.chunk_size, progress=not args.quiet,
-                            plots=not args.no_plots)
+        with writing_out(args.out):
+            outcome = run_sweep(plan, args.out, scheduler=args.scheduler,
+                                workers=args.workers, chunk_size=args.chunk_size,
+                                progress=not args.quiet, plots=not args.no_plots)
     except SweepError as exc:
         raise CliError(str(exc)) from None
     t = outcome.table

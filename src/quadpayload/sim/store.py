@@ -13,6 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
+from quadpayload.sim.lock import LOCK, folder_lock
+
 
 def package_version() -> str:
     from importlib.metadata import PackageNotFoundError, version
@@ -48,7 +50,6 @@ def atomic_write_text(path: str | Path, text: str) -> Path:
 
 
 MANIFEST = "manifest.json"
-LOCK = ".quadpayload.lock"
 
 
 class ResultError(ValueError):
@@ -65,38 +66,6 @@ def _sha256(path: Path) -> str:
     return h.hexdigest()
 
 
-def _lock(out_dir: Path) -> Path:
-    """Take ``out_dir``'s writer lock (a file holding our pid); refuse while another live
-    process holds it."""
-    lock = out_dir / LOCK
-    for _ in range(2):
-        try:
-            fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
-        except FileExistsError:
-            owner = _lock_owner(lock)
-            if owner is None:
-                lock.unlink(missing_ok=True)   # left by a process that is gone
-                continue
-            raise ResultError(f"{out_dir}: another run (pid {owner}) is writing this "
-                              f"folder") from None
-        with os.fdopen(fd, "w") as fh:
-            fh.write(str(os.getpid()))
-        return lock
-    raise ResultError(f"{out_dir}: cannot take the folder's lock {lock}")
-
-
-def _lock_owner(lock: Path) -> int | None:
-    """The pid in a lock file if that process is alive, else None."""
-    try:
-        pid = int(lock.read_text().strip() or 0)
-        os.kill(pid, 0)
-    except (ValueError, ProcessLookupError, FileNotFoundError):
-        return None
-    except PermissionError:   # alive, another user's
-        pass
-    return pid
-
-
 def write_run_folder(out_dir: Path, write_nc, metrics_text: str) -> tuple[Path, Path]:
     """Write a run's ``result.nc`` (by ``write_nc(path)``) and ``metrics.json`` into
     ``out_dir`` as one unit.
@@ -104,13 +73,13 @@ def write_run_folder(out_dir: Path, write_nc, metrics_text: str) -> tuple[Path, 
     The old manifest goes first, each file is written to a temporary name and renamed, and the
     manifest (the run's id and the files' SHA-256) comes last. An interrupted or killed write
     leaves a folder without a matching manifest, which :func:`load_result` refuses; a second
-    writer of the same folder is refused while the first holds the lock.
+    writer of the same folder is refused (:class:`~quadpayload.sim.lock.FolderBusy`) while the
+    first holds its lock.
     """
     import uuid
 
     out_dir.mkdir(parents=True, exist_ok=True)
-    lock = _lock(out_dir)
-    try:
+    with folder_lock(out_dir):
         (out_dir / MANIFEST).unlink(missing_ok=True)
         for stale in out_dir.glob(".*.tmp"):   # left by a killed writer
             stale.unlink(missing_ok=True)
@@ -119,8 +88,6 @@ def write_run_folder(out_dir: Path, write_nc, metrics_text: str) -> tuple[Path, 
         manifest = {"run_id": uuid.uuid4().hex,
                     "files": {p.name: _sha256(p) for p in (nc, mj)}}
         atomic_write_text(out_dir / MANIFEST, json.dumps(manifest, indent=2) + "\n")
-    finally:
-        lock.unlink(missing_ok=True)
     return nc, mj
 
 

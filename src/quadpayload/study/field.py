@@ -15,6 +15,7 @@ from typing import Any
 
 import pandas as pd
 
+from quadpayload.sim.lock import folder_lock
 from quadpayload.study.field_outcomes import MEASURES, outcomes
 from quadpayload.study.field_plan import REFERENCE, FieldPlan
 from quadpayload.sweep.execute import run_chunks, simulate_rows
@@ -59,14 +60,17 @@ def run_field_study(plan: FieldPlan, out: str | Path, *, scheduler: Any = None,
     """Run (or continue) the field study ``plan`` into folder ``out``; once every run is
     done, write its tables, figures and (with ``report``) its report."""
     start = _time.perf_counter()
-    done = run_chunks(plan, run_field_chunk, COLUMNS, out, scheduler=scheduler,
-                      workers=workers, chunk_size=chunk_size, max_chunks=max_chunks,
-                      progress=progress)
-    files: dict[str, Path] = {}
-    if done.complete:
-        from quadpayload.study.field_files import write_field_files
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    with folder_lock(out):   # held over the chunks and the finished files
+        done = run_chunks(plan, run_field_chunk, COLUMNS, out, scheduler=scheduler,
+                          workers=workers, chunk_size=chunk_size, max_chunks=max_chunks,
+                          progress=progress)
+        files: dict[str, Path] = {}
+        if done.complete:
+            from quadpayload.study.field_files import write_field_files
 
-        files = write_field_files(Path(out), done.table, plan, report=report)
+            files = write_field_files(out, done.table, plan, report=report)
     return FieldOutcome(runs=done.table, complete=done.complete, files=files,
                         chunks_run=done.chunks_run, chunks_skipped=done.chunks_skipped,
                         wall_time_s=_time.perf_counter() - start)

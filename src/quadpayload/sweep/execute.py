@@ -12,6 +12,7 @@ from typing import Any
 import pandas as pd
 
 from quadpayload.config.scenario import ScenarioError, validate
+from quadpayload.sim.lock import folder_lock
 from quadpayload.sim.metrics import headline
 from quadpayload.sweep.plan import SweepPlan
 from quadpayload.sweep.spec import SweepError
@@ -115,18 +116,21 @@ def run_sweep(plan: SweepPlan, out: str | Path, *, scheduler: Any = None,
     :func:`run_chunk`). When every chunk is done, writes ``runs.parquet`` (sorted by run id),
     ``summary.csv`` and, with ``plots``, ``figures/*.png``."""
     start = _time.perf_counter()
-    done = run_chunks(plan, run_chunk, table_columns(plan), out, scheduler=scheduler,
-                      workers=workers, chunk_size=chunk_size, max_chunks=max_chunks,
-                      progress=progress)
-    files: dict[str, Path] = {}
-    summary = summarize(done.table)
-    figures: list[Path] = []
-    if done.complete:
-        files = write_finished(Path(out), done.table, summary)
-        if plots:
-            from quadpayload.viz.sweep_plots import write_sweep_figures
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    with folder_lock(out):   # held over the chunks and the finished files
+        done = run_chunks(plan, run_chunk, table_columns(plan), out, scheduler=scheduler,
+                          workers=workers, chunk_size=chunk_size, max_chunks=max_chunks,
+                          progress=progress)
+        files: dict[str, Path] = {}
+        summary = summarize(done.table)
+        figures: list[Path] = []
+        if done.complete:
+            files = write_finished(out, done.table, summary)
+            if plots:
+                from quadpayload.viz.sweep_plots import write_sweep_figures
 
-            figures = write_sweep_figures(done.table, plan, Path(out) / "figures")
+                figures = write_sweep_figures(done.table, plan, out / "figures")
     return SweepOutcome(table=done.table, summary=summary, files=files,
                         chunks_run=done.chunks_run, chunks_skipped=done.chunks_skipped,
                         wall_time_s=_time.perf_counter() - start, complete=done.complete,
@@ -153,10 +157,19 @@ def run_chunks(job, chunk_fn, columns: list[str], out: str | Path, *, scheduler:
     ``tcp://host:8786``, or a ``dask.distributed.Client``), on a Dask cluster via
     ``client.map``; each finished chunk is written atomically to ``out/chunks/``. Chunks already
     there are skipped, so an interrupted job continues where it stopped. ``max_chunks`` stops
-    after that many new chunks (the table is then partial).
+    after that many new chunks (the table is then partial). The folder's writer lock
+    (:mod:`quadpayload.sim.lock`) is held throughout: a second writer is refused
+    (:class:`~quadpayload.sim.lock.FolderBusy`).
     """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
+    with folder_lock(out):
+        return _run_chunks(job, chunk_fn, columns, out, scheduler, workers, chunk_size,
+                           max_chunks, progress)
+
+
+def _run_chunks(job, chunk_fn, columns, out: Path, scheduler, workers, chunk_size, max_chunks,
+                progress) -> ChunksDone:
     chunk_size = chunk_size or DEFAULT_CHUNK
     if chunk_size < 1:
         raise SweepError(f"chunk size must be >= 1, got {chunk_size}")
