@@ -49,6 +49,10 @@ def add_chunked_run_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
+# after the message of a failed write of a chunked command: what it kept
+CHUNKS_KEPT = "; the chunks written so far are kept: run the same command again to continue"
+
+
 def out_path(text: str) -> Path:
     """An ``--out`` path; an empty one (which would mean the current folder) is refused."""
     if not text.strip():
@@ -78,11 +82,11 @@ def make_out_folder(out: Path) -> None:
 
 
 @contextmanager
-def writing_out(out: Path):
+def writing_out(out: Path, hint: str = ""):
     """Hold the ``--out`` folder's writer lock (:mod:`quadpayload.sim.lock`) around a command's
     work, taken before anything runs. A folder another process is writing, one that cannot be
-    written (read-only, no permission) and a write that fails are each one line, exit
-    code 2."""
+    written (read-only, no permission) and a write that fails (a full disk) are each one line,
+    exit code 2; ``hint`` follows the message of a failed write."""
     from quadpayload.sim.lock import FolderBusy, folder_lock
 
     try:
@@ -92,7 +96,8 @@ def writing_out(out: Path):
         raise CliError(f"--out {exc}") from None
     except OSError as exc:
         where = "in the folder" if exc.filename in (None, str(out)) else exc.filename
-        raise CliError(f"--out {out}: cannot write {where}: {exc.strerror or exc}") from None
+        raise CliError(f"--out {out}: cannot write {where}: {exc.strerror or exc}"
+                       f"{hint}") from None
 
 
 def positive_float(text: str) -> float:

@@ -8,6 +8,7 @@ import argparse
 
 from quadpayload.cli.app import EXIT_OK, CliError
 from quadpayload.cli.arguments import (
+    CHUNKS_KEPT,
     add_chunked_run_arguments,
     make_out_folder,
     writing_out,
@@ -65,7 +66,7 @@ def cmd_study(args: argparse.Namespace) -> int:
         raise CliError("study: --out DIR is required (unless --show-run K)")
     make_out_folder(args.out)
     try:
-        with writing_out(args.out):
+        with writing_out(args.out, CHUNKS_KEPT):
             outcome = run_field_study(plan, args.out, scheduler=args.scheduler,
                                       workers=args.workers, chunk_size=args.chunk_size,
                                       progress=not args.quiet, report=not args.no_report)

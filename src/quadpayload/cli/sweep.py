@@ -8,6 +8,7 @@ from pathlib import Path
 
 from quadpayload.cli.app import EXIT_OK, CliError
 from quadpayload.cli.arguments import (
+    CHUNKS_KEPT,
     add_chunked_run_arguments,
     make_out_folder,
     writing_out,
@@ -41,7 +42,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         if args.out is None:
             raise CliError("sweep: --out DIR is required (unless --show-run K)")
         make_out_folder(args.out)
-        with writing_out(args.out):
+        with writing_out(args.out, CHUNKS_KEPT):
             outcome = run_sweep(plan, args.out, scheduler=args.scheduler,
                                 workers=args.workers, chunk_size=args.chunk_size,
                                 progress=not args.quiet, plots=not args.no_plots)

@@ -27,10 +27,14 @@ def package_version() -> str:
 
 def atomic_write(path: str | Path, writer) -> Path:
     """Call ``writer(tmp_path)`` on a temporary file beside ``path``, then rename it over
-    ``path``: a killed run never leaves a half-written file."""
+    ``path``: a killed run never leaves a half-written file, and a failed write (a full disk)
+    removes its temporary file and raises an ``OSError`` that names ``path``."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    except OSError as exc:
+        raise _naming(exc, path) from None
     os.close(fd)
     try:
         writer(Path(tmp))
@@ -39,10 +43,19 @@ def atomic_write(path: str | Path, writer) -> Path:
         os.umask(umask)
         os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as exc:
         Path(tmp).unlink(missing_ok=True)
+        if isinstance(exc, OSError):
+            raise _naming(exc, path) from None
         raise
     return path
+
+
+def _naming(exc: OSError, path: Path) -> OSError:
+    """``exc`` as a plain OSError about ``path`` (pyarrow's, say, names no file)."""
+    if not exc.errno:
+        return exc
+    return OSError(exc.errno, os.strerror(exc.errno), str(path))
 
 
 def atomic_write_text(path: str | Path, text: str) -> Path:
@@ -119,16 +132,33 @@ def write_netcdf(path: Path, data: dict, coords: dict, attrs: dict) -> None:
     ``xarray.open_dataset`` reads back as :func:`~quadpayload.sim.results.to_dataset` gives it."""
     import netCDF4
 
-    with netCDF4.Dataset(path, "w", format="NETCDF4") as nc:
-        for name, c in coords.items():
-            dims, values, var_attrs = c if isinstance(c, tuple) else ((name,), c, {})
-            dims = (dims,) if isinstance(dims, str) else dims
-            values = np.asarray(values)
-            nc.createDimension(name, values.shape[0])
-            _variable(nc, name, dims, values, var_attrs)
-        for name, (dims, values, var_attrs) in data.items():
-            _variable(nc, name, dims, np.asarray(values), var_attrs)
-        nc.setncatts(dict(attrs))
+    try:
+        with netCDF4.Dataset(path, "w", format="NETCDF4") as nc:
+            for name, c in coords.items():
+                dims, values, var_attrs = c if isinstance(c, tuple) else ((name,), c, {})
+                dims = (dims,) if isinstance(dims, str) else dims
+                values = np.asarray(values)
+                nc.createDimension(name, values.shape[0])
+                _variable(nc, name, dims, values, var_attrs)
+            for name, (dims, values, var_attrs) in data.items():
+                _variable(nc, name, dims, np.asarray(values), var_attrs)
+            nc.setncatts(dict(attrs))
+    except RuntimeError:
+        _raise_if_the_file_cannot_grow(path)
+        raise
+
+
+def _raise_if_the_file_cannot_grow(path: Path) -> None:
+    """netCDF-C reports any failed write as "HDF error": when the file cannot grow by a block
+    (a full disk, a quota, a file size limit), raise that OSError instead, so that it is
+    reported as the disk's, not as a bug."""
+    try:
+        with open(path, "ab") as fh:
+            fh.write(bytes(1 << 16))
+            fh.flush()
+            os.fsync(fh.fileno())
+    except OSError as exc:
+        raise OSError(exc.errno, os.strerror(exc.errno), str(path)) from None
 
 
 def _variable(nc, name: str, dims: tuple, values: np.ndarray, attrs: dict) -> None:
