@@ -213,8 +213,14 @@ def _run_chunks(job, chunk_fn, columns, out: Path, scheduler, workers, chunk_siz
                       chunks_skipped=skipped)
 
 
+# a chunk whose task Dask gives up on (its workers died running it, or the scattered job was
+# lost with them) is submitted again, this many times at most; Dask itself already retries a
+# task on "distributed.scheduler.allowed-failures" workers each time
+RESUBMITS = 3
+
+
 def _run_dask(job, chunk_fn, chunks, todo, scheduler, workers, finished) -> None:
-    from dask.distributed import Client, as_completed
+    from dask.distributed import CancelledError, Client, KilledWorker, as_completed
 
     own = not isinstance(scheduler, Client)
     try:
@@ -228,8 +234,27 @@ def _run_dask(job, chunk_fn, chunks, todo, scheduler, workers, finished) -> None
                              threads=workers, pure=False,
                              key=[f"{tag}-chunk-{i:05d}" for i in todo])
         index = {fut.key: i for fut, i in zip(futures, todo, strict=True)}
-        for fut in as_completed(futures):
-            finished(index[fut.key], fut.result())
+        tries = dict.fromkeys(todo, 0)
+        running = as_completed(futures)
+        for fut in running:
+            i = index.pop(fut.key)
+            try:
+                df = fut.result()
+            except (KilledWorker, CancelledError) as exc:
+                tries[i] += 1
+                if tries[i] > RESUBMITS:
+                    raise SweepError(f"chunk {i} (runs {chunks[i][0]}-{chunks[i][-1]}) failed "
+                                     f"{tries[i]} times on the cluster, its workers dying "
+                                     f"(out of memory?): {exc}; the chunks done are kept, "
+                                     f"run the command again to continue") from None
+                if remote_job.status != "finished":   # lost with the last worker holding it
+                    [remote_job] = client.scatter([job], broadcast=True, hash=False)
+                again = client.submit(chunk_fn, remote_job, chunks[i], threads=workers,
+                                      pure=False, key=f"{tag}-chunk-{i:05d}-again-{tries[i]}")
+                index[again.key] = i
+                running.add(again)
+                continue
+            finished(i, df)
     finally:
         if own:
             client.close()
