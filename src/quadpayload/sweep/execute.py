@@ -213,14 +213,14 @@ def _run_chunks(job, chunk_fn, columns, out: Path, scheduler, workers, chunk_siz
                       chunks_skipped=skipped)
 
 
-# a chunk whose task Dask gives up on (its workers died running it, or the scattered job was
-# lost with them) is submitted again, this many times at most; Dask itself already retries a
-# task on "distributed.scheduler.allowed-failures" workers each time
+# a chunk whose task Dask gives up on (its workers died running it) is submitted again, this
+# many times at most; Dask itself already retries a task on
+# "distributed.scheduler.allowed-failures" workers each time
 RESUBMITS = 3
 
 
 def _run_dask(job, chunk_fn, chunks, todo, scheduler, workers, finished) -> None:
-    from dask.distributed import CancelledError, Client, KilledWorker, as_completed
+    from dask.distributed import Client, KilledWorker, as_completed
 
     own = not isinstance(scheduler, Client)
     try:
@@ -229,8 +229,9 @@ def _run_dask(job, chunk_fn, chunks, todo, scheduler, workers, finished) -> None
         raise SweepError(f"--scheduler {scheduler}: cannot connect: {exc}") from None
     try:
         tag = f"quadpayload-{job.kind}-{job.fingerprint()}-{_time.time_ns()}"
-        [remote_job] = client.scatter([job], broadcast=True)
-        futures = client.map(chunk_fn, [remote_job] * len(todo), [chunks[i] for i in todo],
+        # the job (a few kB pickled) travels inside every task, not scattered once: scattered
+        # data dies with the workers holding it, and every chunk not yet run with it
+        futures = client.map(chunk_fn, [job] * len(todo), [chunks[i] for i in todo],
                              threads=workers, pure=False,
                              key=[f"{tag}-chunk-{i:05d}" for i in todo])
         index = {fut.key: i for fut, i in zip(futures, todo, strict=True)}
@@ -240,17 +241,15 @@ def _run_dask(job, chunk_fn, chunks, todo, scheduler, workers, finished) -> None
             i = index.pop(fut.key)
             try:
                 df = fut.result()
-            except (KilledWorker, CancelledError) as exc:
+            except KilledWorker as exc:
                 tries[i] += 1
                 if tries[i] > RESUBMITS:
-                    raise SweepError(f"chunk {i} (runs {chunks[i][0]}-{chunks[i][-1]}) failed "
-                                     f"{tries[i]} times on the cluster, its workers dying "
-                                     f"(out of memory?): {exc}; the chunks done are kept, "
-                                     f"run the command again to continue") from None
-                if remote_job.status != "finished":   # lost with the last worker holding it
-                    [remote_job] = client.scatter([job], broadcast=True, hash=False)
-                again = client.submit(chunk_fn, remote_job, chunks[i], threads=workers,
-                                      pure=False, key=f"{tag}-chunk-{i:05d}-again-{tries[i]}")
+                    raise SweepError(f"chunk {i} (runs {chunks[i][0]}-{chunks[i][-1]}) killed "
+                                     f"its Dask workers {tries[i]} times (out of memory?): "
+                                     f"{exc}; the chunks done are kept, run the command again "
+                                     f"to continue") from None
+                again = client.submit(chunk_fn, job, chunks[i], threads=workers, pure=False,
+                                      key=f"{tag}-chunk-{i:05d}-again-{tries[i]}")
                 index[again.key] = i
                 running.add(again)
                 continue
