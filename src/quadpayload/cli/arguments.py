@@ -94,6 +94,8 @@ def writing_out(out: Path, hint: str = ""):
             yield
     except FolderBusy as exc:
         raise CliError(f"--out {exc}") from None
+    except BrokenPipeError:   # stdout or stderr closed: main's, not the folder's
+        raise
     except OSError as exc:
         where = "in the folder" if exc.filename in (None, str(out)) else exc.filename
         raise CliError(f"--out {out}: cannot write {where}: {exc.strerror or exc}"
