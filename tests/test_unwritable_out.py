@@ -90,21 +90,28 @@ def _leftovers(folder: Path) -> list[str]:
 RUN = ["run", "paper-smc-unknown", "--set", "sim.t_final=0.2", "--quiet", "--out"]
 
 
-def test_a_run_onto_a_full_disk_exits_2_and_its_rerun_completes(disk, capsys):
+@pytest.mark.parametrize("before", ["whole", "new"])
+def test_a_run_onto_a_full_disk_exits_2_and_its_rerun_completes(disk, capsys, before):
     """Fills: the disk, leaving 16 KiB, less than result.nc (about 66 kB), into a folder that
-    holds a whole run. Compares: exit 2 with one line naming result.nc and the full disk, no
-    temporary file, the folder refused as a result (its manifest went first); with the space
-    given back, the same command writes a whole run."""
+    holds a whole run (``whole``: netCDF fails midway), or leaving only the lock file's page
+    for a new folder (``new``: netCDF cannot start the file). Compares: exit 2 with one line
+    naming result.nc and the full disk, no temporary file, the folder refused as a result (a
+    whole run's manifest went first) or without result.nc; with the space given back, the same
+    command writes a whole run."""
     out = disk.root / "run"
-    assert main([*RUN, str(out)]) == 0
-    load_result(out)
-    capsys.readouterr()
-    disk.leave(4 * PAGE)
+    if before == "whole":
+        assert main([*RUN, str(out)]) == 0
+        load_result(out)
+        capsys.readouterr()
+    disk.leave(4 * PAGE if before == "whole" else PAGE)
     err = _one_line_exit_2(capsys, [*RUN, str(out)])
     assert f"cannot write {out / 'result.nc'}: No space left on device" in err
     assert _leftovers(out) == []
-    with pytest.raises(ResultError, match="incomplete result folder"):
-        load_result(out)
+    if before == "whole":
+        with pytest.raises(ResultError, match="incomplete result folder"):
+            load_result(out)
+    else:
+        assert list(out.iterdir()) == []
     disk.give_back()
     assert main([*RUN, str(out)]) == 0
     assert load_result(out).attrs["status"] == "completed" and _leftovers(out) == []

@@ -143,15 +143,15 @@ def write_netcdf(path: Path, data: dict, coords: dict, attrs: dict) -> None:
             for name, (dims, values, var_attrs) in data.items():
                 _variable(nc, name, dims, np.asarray(values), var_attrs)
             nc.setncatts(dict(attrs))
-    except RuntimeError:
+    except (RuntimeError, OSError):
         _raise_if_the_file_cannot_grow(path)
         raise
 
 
 def _raise_if_the_file_cannot_grow(path: Path) -> None:
-    """netCDF-C reports any failed write as "HDF error": when the file cannot grow by a block
-    (a full disk, a quota, a file size limit), raise that OSError instead, so that it is
-    reported as the disk's, not as a bug."""
+    """netCDF-C reports a failed write as "HDF error" (a RuntimeError), and a file it could not
+    start as "Permission denied": when the file cannot grow by a block (a full disk, a quota, a
+    file size limit), raise that OSError instead, so that the disk is named, not a bug."""
     try:
         with open(path, "ab") as fh:
             fh.write(bytes(1 << 16))
