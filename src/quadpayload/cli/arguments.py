@@ -4,6 +4,7 @@ folder, a result file, positive numbers and figure formats, each parsed or check
 from __future__ import annotations
 
 import argparse
+from contextlib import contextmanager
 from pathlib import Path
 
 from quadpayload.cli.app import CliError
@@ -48,6 +49,10 @@ def add_chunked_run_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
+# after the message of a failed write of a chunked command: what it kept
+CHUNKS_KEPT = "; the chunks written so far are kept: run the same command again to continue"
+
+
 def out_path(text: str) -> Path:
     """An ``--out`` path; an empty one (which would mean the current folder) is refused."""
     if not text.strip():
@@ -74,6 +79,27 @@ def make_out_folder(out: Path) -> None:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise CliError(f"--out {out}: cannot create the folder: {exc.strerror or exc}") from None
+
+
+@contextmanager
+def writing_out(out: Path, hint: str = ""):
+    """Hold the ``--out`` folder's writer lock (:mod:`quadpayload.sim.lock`) around a command's
+    work, taken before anything runs. A folder another process is writing, one that cannot be
+    written (read-only, no permission) and a write that fails (a full disk) are each one line,
+    exit code 2; ``hint`` follows the message of a failed write."""
+    from quadpayload.sim.lock import FolderBusy, folder_lock
+
+    try:
+        with folder_lock(out):
+            yield
+    except FolderBusy as exc:
+        raise CliError(f"--out {exc}") from None
+    except BrokenPipeError:   # stdout or stderr closed: main's, not the folder's
+        raise
+    except OSError as exc:
+        where = "in the folder" if exc.filename in (None, str(out)) else exc.filename
+        raise CliError(f"--out {out}: cannot write {where}: {exc.strerror or exc}"
+                       f"{hint}") from None
 
 
 def positive_float(text: str) -> float:

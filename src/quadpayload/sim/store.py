@@ -13,6 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
+from quadpayload.sim.lock import LOCK, folder_lock
+
 
 def package_version() -> str:
     from importlib.metadata import PackageNotFoundError, version
@@ -25,10 +27,14 @@ def package_version() -> str:
 
 def atomic_write(path: str | Path, writer) -> Path:
     """Call ``writer(tmp_path)`` on a temporary file beside ``path``, then rename it over
-    ``path``: a killed run never leaves a half-written file."""
+    ``path``: a killed run never leaves a half-written file, and a failed write (a full disk)
+    removes its temporary file and raises an ``OSError`` that names ``path``."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    except OSError as exc:
+        raise _naming(exc, path) from None
     os.close(fd)
     try:
         writer(Path(tmp))
@@ -37,10 +43,19 @@ def atomic_write(path: str | Path, writer) -> Path:
         os.umask(umask)
         os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as exc:
         Path(tmp).unlink(missing_ok=True)
+        if isinstance(exc, OSError):
+            raise _naming(exc, path) from None
         raise
     return path
+
+
+def _naming(exc: OSError, path: Path) -> OSError:
+    """``exc`` as a plain OSError about ``path`` (pyarrow's, say, names no file)."""
+    if not exc.errno:
+        return exc
+    return OSError(exc.errno, os.strerror(exc.errno), str(path))
 
 
 def atomic_write_text(path: str | Path, text: str) -> Path:
@@ -48,7 +63,6 @@ def atomic_write_text(path: str | Path, text: str) -> Path:
 
 
 MANIFEST = "manifest.json"
-LOCK = ".quadpayload.lock"
 
 
 class ResultError(ValueError):
@@ -65,38 +79,6 @@ def _sha256(path: Path) -> str:
     return h.hexdigest()
 
 
-def _lock(out_dir: Path) -> Path:
-    """Take ``out_dir``'s writer lock (a file holding our pid); refuse while another live
-    process holds it."""
-    lock = out_dir / LOCK
-    for _ in range(2):
-        try:
-            fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
-        except FileExistsError:
-            owner = _lock_owner(lock)
-            if owner is None:
-                lock.unlink(missing_ok=True)   # left by a process that is gone
-                continue
-            raise ResultError(f"{out_dir}: another run (pid {owner}) is writing this "
-                              f"folder") from None
-        with os.fdopen(fd, "w") as fh:
-            fh.write(str(os.getpid()))
-        return lock
-    raise ResultError(f"{out_dir}: cannot take the folder's lock {lock}")
-
-
-def _lock_owner(lock: Path) -> int | None:
-    """The pid in a lock file if that process is alive, else None."""
-    try:
-        pid = int(lock.read_text().strip() or 0)
-        os.kill(pid, 0)
-    except (ValueError, ProcessLookupError, FileNotFoundError):
-        return None
-    except PermissionError:   # alive, another user's
-        pass
-    return pid
-
-
 def write_run_folder(out_dir: Path, write_nc, metrics_text: str) -> tuple[Path, Path]:
     """Write a run's ``result.nc`` (by ``write_nc(path)``) and ``metrics.json`` into
     ``out_dir`` as one unit.
@@ -104,13 +86,13 @@ def write_run_folder(out_dir: Path, write_nc, metrics_text: str) -> tuple[Path, 
     The old manifest goes first, each file is written to a temporary name and renamed, and the
     manifest (the run's id and the files' SHA-256) comes last. An interrupted or killed write
     leaves a folder without a matching manifest, which :func:`load_result` refuses; a second
-    writer of the same folder is refused while the first holds the lock.
+    writer of the same folder is refused (:class:`~quadpayload.sim.lock.FolderBusy`) while the
+    first holds its lock.
     """
     import uuid
 
     out_dir.mkdir(parents=True, exist_ok=True)
-    lock = _lock(out_dir)
-    try:
+    with folder_lock(out_dir):
         (out_dir / MANIFEST).unlink(missing_ok=True)
         for stale in out_dir.glob(".*.tmp"):   # left by a killed writer
             stale.unlink(missing_ok=True)
@@ -119,8 +101,6 @@ def write_run_folder(out_dir: Path, write_nc, metrics_text: str) -> tuple[Path, 
         manifest = {"run_id": uuid.uuid4().hex,
                     "files": {p.name: _sha256(p) for p in (nc, mj)}}
         atomic_write_text(out_dir / MANIFEST, json.dumps(manifest, indent=2) + "\n")
-    finally:
-        lock.unlink(missing_ok=True)
     return nc, mj
 
 
@@ -152,16 +132,33 @@ def write_netcdf(path: Path, data: dict, coords: dict, attrs: dict) -> None:
     ``xarray.open_dataset`` reads back as :func:`~quadpayload.sim.results.to_dataset` gives it."""
     import netCDF4
 
-    with netCDF4.Dataset(path, "w", format="NETCDF4") as nc:
-        for name, c in coords.items():
-            dims, values, var_attrs = c if isinstance(c, tuple) else ((name,), c, {})
-            dims = (dims,) if isinstance(dims, str) else dims
-            values = np.asarray(values)
-            nc.createDimension(name, values.shape[0])
-            _variable(nc, name, dims, values, var_attrs)
-        for name, (dims, values, var_attrs) in data.items():
-            _variable(nc, name, dims, np.asarray(values), var_attrs)
-        nc.setncatts(dict(attrs))
+    try:
+        with netCDF4.Dataset(path, "w", format="NETCDF4") as nc:
+            for name, c in coords.items():
+                dims, values, var_attrs = c if isinstance(c, tuple) else ((name,), c, {})
+                dims = (dims,) if isinstance(dims, str) else dims
+                values = np.asarray(values)
+                nc.createDimension(name, values.shape[0])
+                _variable(nc, name, dims, values, var_attrs)
+            for name, (dims, values, var_attrs) in data.items():
+                _variable(nc, name, dims, np.asarray(values), var_attrs)
+            nc.setncatts(dict(attrs))
+    except (RuntimeError, OSError):
+        _raise_if_the_file_cannot_grow(path)
+        raise
+
+
+def _raise_if_the_file_cannot_grow(path: Path) -> None:
+    """netCDF-C reports a failed write as "HDF error" (a RuntimeError), and a file it could not
+    start as "Permission denied": when the file cannot grow by a block (a full disk, a quota, a
+    file size limit), raise that OSError instead, so that the disk is named, not a bug."""
+    try:
+        with open(path, "ab") as fh:
+            fh.write(bytes(1 << 16))
+            fh.flush()
+            os.fsync(fh.fileno())
+    except OSError as exc:
+        raise OSError(exc.errno, os.strerror(exc.errno), str(path)) from None
 
 
 def _variable(nc, name: str, dims: tuple, values: np.ndarray, attrs: dict) -> None:
