@@ -129,7 +129,7 @@ def smooth_start_blend(t, duration, start, start_yaw, row):
     row[L.R_PSI] = start_yaw + b * d
 
 
-@kernel()
+@kernel(forceinline=True)
 def leader_state(t, traj, out):
     """Leader's desired position, velocity, acceleration (world frame, m, m/s, m/s^2) and yaw,
     yaw rate, yaw acceleration at time ``t``, written to ``out[0:12]`` (layout ``R_*``).

@@ -34,9 +34,13 @@ def kernel(**options):
     to allocate would fail to compile, not misbehave. ``error_model="numpy"``: a float division
     by zero gives inf/nan (which the divergence check reports) instead of a Python exception,
     whose test in every division would keep loops from vectorising.
-    Every kernel gets the same flags.
+    Every kernel gets the same flags, and ``forceinline`` is always set (default False): numba
+    inherits an unset ``forceinline`` from the caller that first compiles a function, and its
+    cache keys an entry by signature and bytecode only, so the cached code, and a run's last
+    bits, would depend on which caller (a dispatch overload, Python) compiled it first.
     """
     options.setdefault("fastmath", FASTMATH)
+    options.setdefault("forceinline", False)
     cache = options.pop("cache", True)
     jit = njit(_nrt=False, error_model="numpy", cache=False, **options)
     if not cache or options.get("inline") == "always":  # an IR-inlined function is never called
@@ -116,7 +120,7 @@ def switching(s, kind, kappa):
     return math.tanh(s / kappa)
 
 
-@kernel()
+@kernel(forceinline=True)
 def solve_in_place(a, b):
     """Solve a x = b by Gaussian elimination with partial pivoting; x overwrites b, a is
     destroyed. For the small dense systems of the hot path, which must not allocate."""

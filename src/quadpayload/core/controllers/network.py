@@ -69,7 +69,7 @@ def measured_formation_input(meas, block, i, n, ref, inv_scale_pos, out):
         out[15 + a] = desired - meas[block + 3 * i + a] * inv_scale_pos
 
 
-@kernel()
+@kernel(forceinline=True)
 def hidden_preactivation(H_i, varpi, out):
     """H^T varpi of one quad (eq. 23 before the activation); H_i is (n, h), out (h,).
 
@@ -95,7 +95,7 @@ def hidden_preactivation(H_i, varpi, out):
         out[j] = acc
 
 
-@kernel()
+@kernel(forceinline=True)
 def activate(z):
     """sigma = tanh(z) in place, over the hidden units of all quads at once: one long loop
     vectorises better than N short ones of h units each."""
@@ -112,7 +112,7 @@ def _output_block(theta, w_at, rate, r_at, sg, drive, leak, acc):
     return fma4(w, sg, acc)
 
 
-@kernel()
+@kernel(forceinline=True)
 def outputs_and_rates(theta, off, sigma, s, adapt, f_hat, rate, rate_off):
     """Network outputs (eq. 24) and weight rates (eq. 27 with R14) of one quad, in one pass.
 

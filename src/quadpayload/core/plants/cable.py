@@ -50,7 +50,7 @@ CableLinks = namedtuple("CableLinks", [
 CableWork = namedtuple("CableWork", ["trig", "fext", "tension", "pay_force"])
 
 
-@kernel()
+@kernel(forceinline=True)
 def cable_forces(t, y, p, fext, tension, payload_force):
     """Cable tensions [N], forces on the quads ``fext`` (N, 3) [N] and the total force on the
     payload ``payload_force`` (3,) [N] (cables, gravity, drag, ground) at time ``t`` [s];

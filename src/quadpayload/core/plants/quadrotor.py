@@ -89,7 +89,7 @@ C_PHI, C_THETA, C_PSI = 0, 1, 2
 S_PHI, S_THETA, S_PSI = 4, 5, 6
 
 
-@kernel()
+@kernel(forceinline=True)
 def attitude_trig(y, n, trig):
     """cos and sin of every quad's roll, pitch and yaw into ``trig[i]`` (layout ``C_*``,
     ``S_*``). Computed once per right-hand-side evaluation and shared by the plant and the
