@@ -16,10 +16,12 @@ from quadpayload.core.formation import leader_state
 
 
 def test_every_kernel_pins_forceinline():
-    unpinned = sorted({f"{name}.{obj.py_func.__name__}"
-                       for name, mod in list(sys.modules.items()) if name.startswith("quadpayload.")
+    modules = [(name, mod) for name, mod in list(sys.modules.items())
+               if name.startswith("quadpayload.")]
+    unpinned = sorted({f"{name}.{obj.py_func.__name__}" for name, mod in modules
                        for obj in vars(mod).values()
-                       if isinstance(obj, CPUDispatcher) and "forceinline" not in obj.targetoptions})
+                       if isinstance(obj, CPUDispatcher)
+                       and "forceinline" not in obj.targetoptions})
     assert not unpinned
 
 
