@@ -13,9 +13,13 @@ quad: the share of the logged samples at which any rotor is at a limit, and the 
 
 from __future__ import annotations
 
+import gc
 import math
+from contextlib import contextmanager
 
 import numpy as np
+
+from quadpayload.sim.neighbours import MAX_ELEMENTS, nearest_distances
 
 AXES = ("x", "y", "z")
 INPUTS = ("u1", "u2", "u3", "u4")
@@ -31,66 +35,53 @@ def sample_window(time: np.ndarray, start: float) -> tuple[np.ndarray, bool]:
     return mask, False
 
 
-def rms(signal: np.ndarray) -> float:
-    """Root mean square of ``signal`` (T,), in its own unit."""
-    return float(np.sqrt((signal ** 2).mean()))
+def rms(signal: np.ndarray) -> float | np.ndarray:
+    """Root mean square over the last axis of ``signal`` (..., T), in its own unit: a float for
+    one signal (T,), an array (...,) for several."""
+    return np.sqrt((signal ** 2).mean(axis=-1))[()]
 
 
-def high_frequency_share(signal: np.ndarray, dt: float, cutoff_hz: float) -> float:
-    """Share of the variance of ``signal`` (T,), sampled every ``dt`` s, above ``cutoff_hz``
-    (periodogram, mean removed); 0 for a constant signal."""
-    x = np.asarray(signal, dtype=float) - np.mean(signal)
-    power = np.abs(np.fft.rfft(x)) ** 2
-    freq = np.fft.rfftfreq(x.size, dt)
-    total = power[1:].sum()
-    return float(power[freq > cutoff_hz].sum() / total) if total > 0.0 else 0.0
+def high_frequency_share(signal: np.ndarray, dt: float, cutoff_hz: float) -> float | np.ndarray:
+    """Share of the variance of ``signal`` (..., T), sampled every ``dt`` s along its last
+    axis, above ``cutoff_hz`` (periodogram, mean removed); 0 for a constant signal. A float for
+    one signal (T,), an array (...,) for several."""
+    x = np.asarray(signal, dtype=float)
+    x = x - x.mean(axis=-1, keepdims=True)
+    power = np.abs(np.fft.rfft(x, axis=-1)) ** 2
+    # the frequencies rise, so those above the cutoff are the last bins: a slice keeps each
+    # row contiguous and so summed in the order of one signal's own array (a mask would not)
+    first = int(np.searchsorted(np.fft.rfftfreq(x.shape[-1], dt), cutoff_hz, side="right"))
+    total = power[..., 1:].sum(axis=-1)
+    high = power[..., first:].sum(axis=-1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(total > 0.0, high / total, 0.0)[()]
 
 
-def total_variation_rate(signal: np.ndarray, time: np.ndarray) -> float:
-    """Total variation of ``signal`` (T,) per second of ``time`` (T,) [s]: sum |Δsignal| over
-    the time span, in the signal's unit per second; 0 for a span of zero."""
+def total_variation_rate(signal: np.ndarray, time: np.ndarray) -> float | np.ndarray:
+    """Total variation of ``signal`` (..., T) along its last axis per second of ``time``
+    (T,) [s]: sum |delta signal| over the time span, in the signal's unit per second; 0 for a
+    span of zero. A float for one signal (T,), an array (...,) for several."""
     span = time[-1] - time[0]
-    return float(np.abs(np.diff(signal)).sum() / span) if span > 0.0 else 0.0
+    tv = np.abs(np.diff(signal, axis=-1)).sum(axis=-1)
+    return (tv / span if span > 0.0 else np.zeros_like(tv))[()]
 
 
-def min_pairwise_distance(positions: np.ndarray, max_elements: int = 1 << 21) -> float:
+def min_pairwise_distance(positions: np.ndarray, max_elements: int = MAX_ELEMENTS) -> float:
     """Smallest distance [m] between two of the points over time; positions (T, N, 3) [m];
-    infinite for fewer than two points.
-
-    Streamed over time, so memory stays O(N^2) at most (never T N^2): for up to 64 points the
-    pairs of a block of samples at once (at most ``max_elements`` pairs), for more a k-d tree
-    per sample (O(N log N))."""
+    infinite for fewer than two points or no samples. Memory: about ``max_elements``
+    distances at a time (:func:`quadpayload.sim.neighbours.nearest_distances`)."""
     n_t, n = positions.shape[:2]
     if n < 2 or n_t == 0:
         return math.inf
-    best = math.inf
-    if n > 64:
-        from scipy.spatial import cKDTree
-
-        for p in positions:
-            d, _ = cKDTree(p).query(p, k=2)
-            best = min(best, float(d[:, 1].min()))
-        return best
-    i, j = np.triu_indices(n, 1)
-    block = max(1, max_elements // i.size)
-    for start in range(0, n_t, block):
-        p = positions[start:start + block]
-        diff = p[:, i, :] - p[:, j, :]
-        best = min(best, float(np.sqrt((diff**2).sum(-1)).min()))
-    return best
+    return float(nearest_quad_distance(positions, max_elements).min())
 
 
-def nearest_quad_distance(positions: np.ndarray) -> np.ndarray:
+def nearest_quad_distance(positions: np.ndarray, max_elements: int = MAX_ELEMENTS
+                          ) -> np.ndarray:
     """Each point's smallest distance [m] to any other point over time: (N,) from positions
     (T, N, 3) [m]; infinite for fewer than two points or no samples."""
-    n_t, n = positions.shape[:2]
-    best = np.full(n, math.inf)
-    if n < 2 or n_t == 0:
-        return best
-    for i in range(n):
-        others = np.delete(positions, i, axis=1) - positions[:, i:i + 1, :]
-        best[i] = float(np.sqrt((others ** 2).sum(-1)).min())
-    return best
+    everywhere = np.ones(positions.shape[0], dtype=bool)
+    return nearest_distances(positions, [everywhere], max_elements)[0]
 
 
 def payload_metrics(position_error: np.ndarray, steady: np.ndarray) -> dict:
@@ -98,14 +89,109 @@ def payload_metrics(position_error: np.ndarray, steady: np.ndarray) -> dict:
     (whole run) per axis, from its ``position_error`` (T, 3) [m], desired - actual."""
     return {"steady_error_m": {a: float(position_error[steady, k].mean())
                                for k, a in enumerate(AXES)},
-            "rms_error_m": {a: rms(position_error[:, k]) for k, a in enumerate(AXES)}}
+            "rms_error_m": {a: float(rms(position_error[:, k])) for k, a in enumerate(AXES)}}
 
 
-def min_distance_to(positions: np.ndarray, point: np.ndarray) -> float:
+def min_distance_to(positions: np.ndarray, point: np.ndarray,
+                    max_elements: int = MAX_ELEMENTS) -> float:
     """Smallest distance [m] between any of the points ``positions`` (T, N, 3) [m] and the
-    moving ``point`` (T, 3) [m] at the same sample (a quad and the payload)."""
-    rel = positions - point[:, None, :]
-    return float(np.sqrt((rel**2).sum(-1)).min())
+    moving ``point`` (T, 3) [m] at the same sample (a quad and the payload); streamed over
+    blocks of samples of about ``max_elements`` distances."""
+    n_t, n = positions.shape[:2]
+    rows = max(1, max_elements // max(1, n))
+    best = math.inf
+    for start in range(0, n_t, rows):
+        rel = positions[start:start + rows] - point[start:start + rows, None, :]
+        best = min(best, float(np.sqrt((rel**2).sum(-1)).min()))
+    return best
+
+
+# the per-quad metrics in the order metrics.json lists them: name, the components of each
+# quad's entry (None: one number)
+ERROR_METRICS = ("steady_error_m", "rms_error_m", "rms_error_after_transient_m")
+INPUT_METRICS = ("peak_abs_u", "steady_abs_u", "chattering_tv_per_s", "chattering_hf_share")
+DISTANCE_METRICS = ("min_quad_distance_m", "min_quad_distance_after_transient_m")
+ROTOR_METRICS = ("rotor_saturation_fraction", "peak_rotor_force_n")
+COMPONENTS = {**dict.fromkeys(ERROR_METRICS, AXES), **dict.fromkeys(INPUT_METRICS, INPUTS),
+              **dict.fromkeys(DISTANCE_METRICS + ROTOR_METRICS)}
+# samples x quads of one block of the per-quad metrics: its copies and FFT stay in the cache
+QUAD_BLOCK_ELEMENTS = 1 << 16
+
+
+def _samples(mask: np.ndarray):
+    """The samples of a window mask (T,) as an index: a slice where the mask is a run of
+    samples to the end (the windows of :func:`sample_window`, on a rising time axis), so that
+    no copy is made, else the mask."""
+    first = int(np.argmax(mask))
+    return slice(first, None) if mask[first:].all() else mask
+
+
+def quad_metric_arrays(time: np.ndarray, error: np.ndarray, u: np.ndarray, steady: np.ndarray,
+                       after: np.ndarray, dt: float, hf_cutoff: float) -> dict[str, np.ndarray]:
+    """The metrics of every quad as arrays over the quads: ``error`` (T, N, 3) [m] desired -
+    actual position, ``u`` (T, N, 4) the inputs (u1 [N], u2..u4 [N m]), on ``time`` (T,) [s];
+    ``steady`` and ``after`` the sample masks of the steady window and of the time after the
+    transient, ``dt`` [s] the sample interval, ``hf_cutoff`` [Hz]. Returns each name of
+    :data:`ERROR_METRICS` -> (N, 3) and of :data:`INPUT_METRICS` -> (N, 4).
+
+    Each quad's samples are copied to one contiguous row before they are summed, so that every
+    sum runs in the order numpy takes over one quad's own array: the numbers are those of one
+    quad at a time, bit for bit. Blocks of quads bound the copies."""
+    n_t, n = error.shape[:2]
+    steady, after = _samples(steady), _samples(after)
+    t_after = time[after]
+    out = {**{m: np.empty((n, 3)) for m in ERROR_METRICS},
+           **{m: np.empty((n, 4)) for m in INPUT_METRICS}}
+    step = max(1, QUAD_BLOCK_ELEMENTS // max(1, n_t))
+    for a in range(0, n, step):
+        b = min(n, a + step)
+        for k in range(3):
+            e = np.ascontiguousarray(error[:, a:b, k].T)     # (quads, T)
+            out["steady_error_m"][a:b, k] = e[:, steady].mean(axis=1)
+            out["rms_error_m"][a:b, k] = rms(e)
+            out["rms_error_after_transient_m"][a:b, k] = rms(e[:, after])
+        for k in range(4):
+            x = np.ascontiguousarray(u[:, a:b, k].T)
+            out["peak_abs_u"][a:b, k] = np.abs(x).max(axis=1)
+            out["steady_abs_u"][a:b, k] = np.abs(x[:, steady]).mean(axis=1)
+            x_after = x[:, after]    # each row still contiguous
+            out["chattering_tv_per_s"][a:b, k] = total_variation_rate(x_after, t_after)
+            out["chattering_hf_share"][a:b, k] = high_frequency_share(x_after, dt, hf_cutoff)
+    return out
+
+
+def rotor_metric_arrays(rotor_force: np.ndarray, rotor_saturated: np.ndarray
+                        ) -> dict[str, np.ndarray]:
+    """The rotor metrics of every quad, (N,) each: ``rotor_force`` (T, N, 4) [N] the produced
+    rotor forces, ``rotor_saturated`` (T, N, 4) 1 where a commanded force is at a limit."""
+    return {"rotor_saturation_fraction": np.any(rotor_saturated > 0, axis=2).mean(axis=0),
+            "peak_rotor_force_n": rotor_force.max(axis=(0, 2))}
+
+
+def quad_records(arrays: dict[str, np.ndarray]) -> list[dict]:
+    """The ``quads`` list of metrics.json from per-quad arrays (name -> (N,) or (N, k), names
+    of :data:`COMPONENTS`): one mapping per quad, ``quad`` (1-based) first, then the names in
+    the order given, each a float or a mapping of its components to floats."""
+    columns = []
+    for name, values in arrays.items():
+        rows = values.tolist()   # Python floats, as float() of each element gives
+        columns.append(rows if COMPONENTS[name] is None else _mappings(COMPONENTS[name], rows))
+    names = ["quad", *arrays]
+    n = len(columns[0]) if columns else 0
+    return [dict(zip(names, row, strict=True))
+            for row in zip(range(1, n + 1), *columns, strict=True)]
+
+
+def _mappings(keys: tuple[str, ...], rows: list[list[float]]) -> list[dict]:
+    """One mapping of ``keys`` to a row's numbers per row; the three axes and four inputs
+    spelled out, several times faster than ``dict(zip(...))`` for 10^5 quads."""
+    if len(keys) == 3:
+        a, b, c = keys
+        return [{a: x, b: y, c: z} for x, y, z in rows]
+    if len(keys) == 4:
+        a, b, c, d = keys
+        return [{a: w, b: x, c: y, d: z} for w, x, y, z in rows]
+    return [dict(zip(keys, row, strict=True)) for row in rows]
 
 
 def quad_metrics(time: np.ndarray, error: np.ndarray, u: np.ndarray, steady: np.ndarray,
@@ -113,25 +199,32 @@ def quad_metrics(time: np.ndarray, error: np.ndarray, u: np.ndarray, steady: np.
     """The metrics of one quad: ``error`` (T, 3) [m] desired - actual position, ``u`` (T, 4)
     its inputs (u1 [N], u2..u4 [N m]), on ``time`` (T,) [s]; ``steady`` and ``after`` are the
     sample masks of the steady window and of the time after the transient, ``dt`` [s] the
-    sample interval, ``hf_cutoff`` [Hz]."""
-    return {
-        "steady_error_m": {a: float(error[steady, k].mean()) for k, a in enumerate(AXES)},
-        "rms_error_m": {a: rms(error[:, k]) for k, a in enumerate(AXES)},
-        "rms_error_after_transient_m": {a: rms(error[after, k]) for k, a in enumerate(AXES)},
-        "peak_abs_u": {n: float(np.abs(u[:, k]).max()) for k, n in enumerate(INPUTS)},
-        "steady_abs_u": {n: float(np.abs(u[steady, k]).mean()) for k, n in enumerate(INPUTS)},
-        "chattering_tv_per_s": {n: total_variation_rate(u[after, k], time[after])
-                                for k, n in enumerate(INPUTS)},
-        "chattering_hf_share": {n: high_frequency_share(u[after, k], dt, hf_cutoff)
-                                for k, n in enumerate(INPUTS)},
-    }
+    sample interval, ``hf_cutoff`` [Hz] (:func:`quad_metric_arrays` of one quad)."""
+    arrays = quad_metric_arrays(time, error[:, None], u[:, None], steady, after, dt, hf_cutoff)
+    record = quad_records(arrays)[0]
+    del record["quad"]
+    return record
 
 
 def rotor_metrics(rotor_force: np.ndarray, rotor_saturated: np.ndarray) -> dict:
     """The rotor metrics of one quad: ``rotor_force`` (T, 4) [N] its produced rotor forces,
     ``rotor_saturated`` (T, 4) 1 where a commanded force is at a limit."""
-    return {"rotor_saturation_fraction": float(np.any(rotor_saturated > 0, axis=1).mean()),
-            "peak_rotor_force_n": float(rotor_force.max())}
+    arrays = rotor_metric_arrays(rotor_force[:, None], rotor_saturated[:, None])
+    return {name: float(values[0]) for name, values in arrays.items()}
+
+
+@contextmanager
+def paused_gc():
+    """No cyclic garbage collection inside: building or encoding 10^5 quads' mappings (no
+    cycles among them) would otherwise run it hundreds of times, each pass over every object
+    made so far. Left as it was found (another thread may have paused it too)."""
+    was = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was:
+            gc.enable()
 
 
 def compute_metrics(time: np.ndarray, position: np.ndarray, position_error: np.ndarray,
@@ -159,6 +252,8 @@ def compute_metrics(time: np.ndarray, position: np.ndarray, position_error: np.n
     steady_window, transient : s; hf_cutoff : Hz.
 
     A run of fewer than two samples has no metrics: only its status and an empty ``quads``.
+    Every per-quad metric is an array operation over the quads; the nearest-neighbour
+    distances come from :mod:`quadpayload.sim.neighbours` (O(N log N) per reference sample).
     """
     if time.size < 2:
         return {"status": status, "message": message, "quads": []}
@@ -167,17 +262,16 @@ def compute_metrics(time: np.ndarray, position: np.ndarray, position_error: np.n
     after, short_transient = sample_window(time, transient)
     short = short_steady or short_transient or t_end < steady_window
     dt = float(np.median(np.diff(time)))
-    quads = [{"quad": i + 1, **quad_metrics(time, position_error[:, i], u[:, i], steady, after,
-                                             dt, hf_cutoff)}
-             for i in range(position_error.shape[1])]
-    nearest = nearest_quad_distance(position)
-    nearest_after = nearest_quad_distance(position[after])
-    for i, q in enumerate(quads):
-        q["min_quad_distance_m"] = float(nearest[i])
-        q["min_quad_distance_after_transient_m"] = float(nearest_after[i])
+    arrays = quad_metric_arrays(time, position_error, u, steady, after, dt, hf_cutoff)
+    everywhere = np.ones(time.size, dtype=bool)
+    nearest, nearest_after = nearest_distances(position, [everywhere, after])
+    arrays["min_quad_distance_m"] = nearest
+    arrays["min_quad_distance_after_transient_m"] = nearest_after
     if rotor_force is not None and rotor_saturated is not None:
-        for i, q in enumerate(quads):
-            q.update(rotor_metrics(rotor_force[:, i], rotor_saturated[:, i]))
+        arrays.update(rotor_metric_arrays(rotor_force, rotor_saturated))
+    n = position.shape[1]
+    with paused_gc():
+        records = quad_records(arrays)
     out = {
         "status": status,
         "message": message,
@@ -187,9 +281,11 @@ def compute_metrics(time: np.ndarray, position: np.ndarray, position_error: np.n
         "windows_used_s": {"steady": [float(time[steady][0]), t_end],
                            "after_transient": [float(time[after][0]), t_end]},
         "short_run": bool(short),
-        "quads": quads,
-        "min_quad_distance_m": min_pairwise_distance(position),
-        "min_quad_distance_after_transient_m": min_pairwise_distance(position[after]),
+        "quads": records,
+        # the team's smallest distance is the smallest of the quads' nearest neighbours
+        "min_quad_distance_m": float(nearest.min()) if n >= 2 else math.inf,
+        "min_quad_distance_after_transient_m": float(nearest_after.min()) if n >= 2
+        else math.inf,
         "min_quad_payload_distance_m": None,
         "max_tension_n": None,
     }
