@@ -11,6 +11,7 @@ import xarray as xr
 
 from quadpayload import load_result, load_scenario, simulate
 from quadpayload.sim.metrics import compute_metrics
+from quadpayload.sim.store import metrics_text
 
 
 @pytest.mark.parametrize("sid", ["cable-nsmc", "paper-smc-unknown"])
@@ -39,3 +40,20 @@ def test_logged_names_the_declared_diagnostics():
     np.testing.assert_array_equal(r.logged("u"), r.to_dataset()["u"].values)
     with pytest.raises(KeyError, match="not logged"):
         r.logged("theta_dot")
+
+
+def test_metrics_json_holds_the_mapping_with_one_line_per_quad():
+    quad = {"quad": 1, "steady_error_m": {"x": 0.1, "y": -2e-17, "z": float("inf")}}
+    tricky = 'a message that spells\n  "quads": [] inside a string'
+    m = {"status": "completed", "message": tricky, "quads": [quad, {**quad, "quad": 2}],
+         "min_quad_distance_m": 3.0}
+    text = metrics_text(m)
+    assert json.loads(text) == m and text.endswith("}\n")
+    lines = text.splitlines()
+    start = lines.index('  "quads": [')
+    assert [json.loads(line.strip().rstrip(",")) for line in lines[start + 1:start + 3]] == \
+        m["quads"]
+    assert lines[start + 3] == "  ],"
+    # no quads (a lone sample): the plain indented mapping
+    lone = {"status": "diverged", "message": "diverged", "quads": []}
+    assert metrics_text(lone) == json.dumps(lone, indent=2) + "\n"

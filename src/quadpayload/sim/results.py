@@ -13,7 +13,12 @@ from quadpayload.config.faults import fault_records
 from quadpayload.config.schema import Scenario
 from quadpayload.core import layout as L
 from quadpayload.sim.metrics import compute_metrics
-from quadpayload.sim.store import package_version, write_netcdf, write_run_folder
+from quadpayload.sim.store import (
+    metrics_text,
+    package_version,
+    write_netcdf,
+    write_run_folder,
+)
 
 
 @dataclass
@@ -170,15 +175,15 @@ class Result:
         t_end = float(self.time[-1]) if self.time.size else 0.0
         return fault_records(self.scenario.faults, t_end)
 
-    def save(self, out_dir: str | Path) -> tuple[Path, Path]:
+    def save(self, out_dir: str | Path, metrics: dict | None = None) -> tuple[Path, Path]:
         """Write ``result.nc`` (NetCDF4, the variables of :meth:`to_dataset`) and
-        ``metrics.json`` into ``out_dir`` as one unit: see :func:`write_run_folder`. Written
-        with netCDF4 directly: the xarray stack (with pandas and dask) costs more than a short
-        run."""
+        ``metrics.json`` (``metrics``, by default :meth:`metrics`; see :func:`metrics_text`)
+        into ``out_dir`` as one unit: see :func:`write_run_folder`. Written with netCDF4
+        directly: the xarray stack (with pandas and dask) costs more than a short run."""
         data, coords, attrs = dataset_content(self)
-        metrics = json.dumps(self.metrics(), indent=2) + "\n"
+        text = metrics_text(self.metrics() if metrics is None else metrics)
         return write_run_folder(Path(out_dir), lambda p: write_netcdf(p, data, coords, attrs),
-                                metrics)
+                                text)
 
 
 def to_dataset(r: Result):

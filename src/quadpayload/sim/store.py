@@ -13,6 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
+from quadpayload.sim.metrics import paused_gc
+
 
 def package_version() -> str:
     from importlib.metadata import PackageNotFoundError, version
@@ -95,6 +97,23 @@ def _lock_owner(lock: Path) -> int | None:
     except PermissionError:   # alive, another user's
         pass
     return pid
+
+
+def metrics_text(metrics: dict) -> str:
+    """The text of ``metrics.json``: the mapping indented by two spaces, each entry of its
+    ``quads`` on one line. One line per quad lets the C encoder write each (the indenting
+    encoder is pure Python, several times slower, and 10^5 quads are millions of numbers),
+    and keeps the file readable by eye."""
+    quads = metrics.get("quads")
+    head = json.dumps({**metrics, "quads": []}, indent=2) + "\n"
+    if not quads:
+        return head
+    encode = json.JSONEncoder().encode
+    with paused_gc():
+        rows = ",\n    ".join(map(encode, quads))
+    # the top-level key's empty list: a line break in a string value would be escaped, so
+    # only the structure can spell it
+    return head.replace('\n  "quads": []', f'\n  "quads": [\n    {rows}\n  ]', 1)
 
 
 def write_run_folder(out_dir: Path, write_nc, metrics_text: str) -> tuple[Path, Path]:
