@@ -80,6 +80,25 @@ def test_run_writes_result_and_metrics(run_cli, tmp_path):
             [q["steady_error_m"][a] for a in "xyz"], abs=1e-4)
 
 
+def test_the_summary_of_many_quads_lists_the_worst_and_a_count():
+    from quadpayload.cli.run import ALL_QUADS, WORST_QUADS, run_summary
+
+    def summary(n: int) -> list[str]:
+        quads = [{"quad": i + 1, "steady_error_m": {"x": 0.0, "y": 0.001 * i, "z": 0.0}}
+                 for i in range(n)]
+        quads[7]["steady_error_m"]["z"] = -5.0          # the worst, on z and negative
+        text = run_summary("s", "completed", 1.0, 1.0, (Path("r.nc"), Path("m.json")),
+                           {"quads": quads})
+        return text.splitlines()
+
+    few = [line for line in summary(ALL_QUADS) if line.strip().startswith("quad ")]
+    assert len(few) == ALL_QUADS                         # every quad
+    lines = summary(1000)
+    rows = [line.split() for line in lines if line.strip().startswith("quad ")]
+    assert [int(r[1]) for r in rows] == [8, *range(1000, 1001 - WORST_QUADS, -1)]
+    assert lines[-1].strip().startswith(f"... {1000 - WORST_QUADS} more quads")
+
+
 def test_bad_set_exits_2_with_one_line(run_cli, tmp_path, no_simulation):
     out_dir = tmp_path / "never"
     code, out, err = run_cli("run", "paper-smc-known", "--out", str(out_dir),

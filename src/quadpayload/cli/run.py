@@ -4,7 +4,6 @@ metrics.json, print a short summary; exit code 1 if the run diverged."""
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 from typing import Any
@@ -17,11 +16,19 @@ from quadpayload.cli.arguments import (
     scenario_from_args,
 )
 
+# the summary lists every quad's steady error up to ALL_QUADS quads, beyond them the
+# WORST_QUADS quads of the largest |steady error| on any axis and how many are left out
+ALL_QUADS = 12
+WORST_QUADS = 5
+
 
 def add_run(commands) -> None:
     p = commands.add_parser("run", help="simulate one scenario and save result.nc + metrics.json",
                             description="Simulate one scenario; write result.nc and metrics.json "
-                                        "into --out. Exit code 1 if the run diverged.")
+                                        "into --out and print a summary with each quad's steady "
+                                        f"error (beyond {ALL_QUADS} quads: the {WORST_QUADS} "
+                                        "largest and a count; metrics.json holds every quad). "
+                                        "Exit code 1 if the run diverged.")
     add_scenario_arguments(p)
     p.add_argument("--out", required=True, metavar="DIR", type=out_path,
                    help="folder for result.nc and metrics.json (created if missing)")
@@ -39,13 +46,13 @@ def cmd_run(args: argparse.Namespace) -> int:
     result = simulate(scenario, progress=not args.quiet)
     from quadpayload.sim.store import ResultError
 
+    metrics = result.metrics()   # once: the summary reads what save writes
     try:
-        written = result.save(out)
+        written = result.save(out, metrics=metrics)
     except ResultError as exc:   # another run is writing the folder
         raise CliError(f"--out {exc}") from None
     except OSError as exc:
         raise CliError(f"--out {out}: cannot write the results: {exc}") from None
-    metrics = json.loads(written[1].read_text())
     print(run_summary(scenario.name, result.message, result.wall_time_s,
                       float(result.time[-1]) if result.time.size else 0.0, written, metrics))
     if metrics.get("short_run") and result.completed:
@@ -62,7 +69,8 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 def run_summary(name: str, message: str, wall_time_s: float, t_end_s: float,
                 written: tuple[Path, ...], metrics: dict[str, Any]) -> str:
-    """The few lines ``quadpayload run`` prints: status, time, files, steady errors per quad."""
+    """The few lines ``quadpayload run`` prints: status, time, files, steady errors per quad
+    (at most :data:`ALL_QUADS` rows: beyond them the :data:`WORST_QUADS` worst and a count)."""
     lines = [f"scenario   {name}",
              f"status     {message}",
              f"wall time  {wall_time_s:.2f} s for {t_end_s:.2f} s simulated"]
@@ -72,8 +80,21 @@ def run_summary(name: str, message: str, wall_time_s: float, t_end_s: float,
     lines += [f"{'written' if k == 0 else '':<10} {path}" for k, path in enumerate(written)]
     quads = metrics.get("quads", [])
     if quads:
+        shown = quads if len(quads) <= ALL_QUADS else worst_quads(quads, WORST_QUADS)
         lines.append(f"steady error [m] {'x':>10} {'y':>10} {'z':>10}")
-        for q in quads:
+        for q in shown:
             e = q["steady_error_m"]
             lines.append(f"  quad {q['quad']:<10d}" + "".join(f" {e[a]:>+10.4f}" for a in "xyz"))
+        if shown is not quads:
+            lines.append(f"  ... {len(quads) - len(shown)} more quads, none with a larger "
+                         f"|steady error| (metrics.json holds every quad)")
     return "\n".join(lines)
+
+
+def worst_quads(quads: list[dict[str, Any]], k: int) -> list[dict[str, Any]]:
+    """The ``k`` quads of metrics.json's ``quads`` with the largest |steady error| on any
+    axis, largest first (ties in quad order)."""
+    def size(q):
+        return max(abs(v) for v in q["steady_error_m"].values())
+
+    return sorted(quads, key=size, reverse=True)[:k]
