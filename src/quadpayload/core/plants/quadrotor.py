@@ -192,8 +192,7 @@ def initial_quad_states(scenario, context):
     ``initial.quad_yaw``, everything else zero."""
     n = scenario.formation.n
     y0 = np.zeros(L.NX * n)
-    pos = context["start_positions"]
-    for i in range(n):
-        y0[L.NX * i:L.NX * i + 3] = pos[i]
-        y0[L.NX * i + L.PSI] = scenario.initial.quad_yaw
+    quads = y0.reshape(n, L.NX)   # a view: one row per quad
+    quads[:, 0:3] = context["start_positions"]
+    quads[:, L.PSI] = scenario.initial.quad_yaw
     return y0
