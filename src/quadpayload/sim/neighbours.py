@@ -145,6 +145,8 @@ def _drop_self(idx: np.ndarray, k: int) -> np.ndarray:
     quad with more than k others at its own position is not among its results: then the
     farthest result goes."""
     own = idx == np.arange(len(idx))[:, None]
+    if own[:, 0].all():      # the usual case: each quad is its own nearest result
+        return idx[:, 1:k + 1]
     order = np.argsort(own, axis=1, kind="stable")
     return np.take_along_axis(idx, order, axis=1)[:, :k]
 
