@@ -67,8 +67,10 @@ def outcomes(result) -> dict:
     u = result.logged("u")                                           # (T, N, 4) applied
     saturated = (result.logged("rotor_saturated").any(axis=2).mean(axis=0).max()
                  if any(d.name == "rotor_saturated" for d, _ in result.columns) else 0.0)
-    tv = [total_variation_rate(u[after, i, k], t[after])
-          for i in range(u.shape[1]) for k in (1, 2)]
+    # the roll and pitch moments' total variation per quad (N, 2), each quad's samples in one
+    # contiguous row (the sums of one quad's own array)
+    tv = total_variation_rate(np.ascontiguousarray(u[after][:, :, 1:3].transpose(1, 2, 0)),
+                              t[after])
     out = {
         "payload_rms_m": rms(norm[after]),
         "payload_steady_m": float(np.linalg.norm(payload_error[last].mean(axis=0))),
