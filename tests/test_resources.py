@@ -1,15 +1,19 @@
 """Resource preflight: a run whose logs cannot fit is refused before anything is allocated,
-with the estimate; the pairwise metric is streamed (memory O(N^2), not O(T N^2))."""
+with the estimate, which holds metrics.json of many quads too; the pairwise metric is streamed
+(memory O(N), not O(T N^2))."""
 
 from __future__ import annotations
+
+import tracemalloc
 
 import numpy as np
 import pytest
 
 from quadpayload import ScenarioError, load_scenario, simulate
 from quadpayload.cli.app import main
-from quadpayload.sim.metrics import min_pairwise_distance
-from quadpayload.sim.simulation import available_memory, memory_estimate
+from quadpayload.sim.metrics import compute_metrics, min_pairwise_distance
+from quadpayload.sim.simulation import METRICS_BYTES_PER_QUAD, available_memory, memory_estimate
+from quadpayload.sim.store import metrics_text
 
 HUGE = {"formation.n": 100_000, "initial.quad_positions": None}
 
@@ -29,6 +33,22 @@ def test_the_estimate_scales_with_the_log():
     base = memory_estimate(load_scenario("paper-nsmc"))
     coarse = memory_estimate(load_scenario("paper-nsmc", {"sim.log_interval": 0.1}))
     assert 8 < base / coarse < 11        # ten times fewer rows (plus fixed arrays)
+
+
+def test_the_estimate_holds_metrics_json_of_many_quads():
+    # two samples of 3000 quads: the logs are small, metrics.json's mapping and text are not
+    n, rng = 3000, np.random.default_rng(0)
+    position = rng.normal(size=(2, n, 3)) * 100.0
+    args = (np.array([0.0, 0.01]), position, rng.normal(size=(2, n, 3)),
+            rng.normal(size=(2, n, 4)))
+    rotors = {"rotor_force": rng.random((2, n, 4)), "rotor_saturated": np.zeros((2, n, 4))}
+    tracemalloc.start()
+    try:
+        metrics_text(compute_metrics(*args, **rotors))
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert 0.5 * METRICS_BYTES_PER_QUAD * n < peak < METRICS_BYTES_PER_QUAD * n
 
 
 @pytest.mark.parametrize(("t", "n"), [(7, 3), (50, 10), (3, 70)])   # dense blocks, k-d tree

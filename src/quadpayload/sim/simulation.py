@@ -13,10 +13,15 @@ from quadpayload.sim.assemble import Assembly, assemble
 from quadpayload.sim.engine import compiled, divergence_margin, integrator, rhs_function
 from quadpayload.sim.results import Result, RunStatus
 
+# metrics.json's mapping of one quad and its text while the text is built (about 5.5 kB
+# measured; tests/test_resources.py holds the estimate to it)
+METRICS_BYTES_PER_QUAD = 8 * 1024
+
 
 def memory_estimate(s: Scenario) -> int:
     """Bytes a run needs at its peak, without allocating: the log buffers, the dataset and
-    metrics built from them (about twice the logs again) and the work arrays."""
+    metrics built from them (about twice the logs again), metrics.json's per-quad mapping and
+    text (what a short run of many quads needs most) and the work arrays."""
     from quadpayload.sim.assemble import D_STAGES, parts_of
 
     parts = parts_of(s)
@@ -27,7 +32,8 @@ def memory_estimate(s: Scenario) -> int:
                                                                "actuators", "sensors"))
     logs = 8 * n_log_rows(s) * (1 + n_plant + n * width)
     dense = 8 * (2 * n) ** 2 if s.plant.force_mapping == "literal" else 0
-    return 3 * logs + 8 * 8 * ny + dense + sum(p.memory(s) for p in parts.values())
+    return (3 * logs + METRICS_BYTES_PER_QUAD * n + 8 * 8 * ny + dense
+            + sum(p.memory(s) for p in parts.values()))
 
 
 def available_memory() -> int:
