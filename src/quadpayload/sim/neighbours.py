@@ -19,7 +19,7 @@ import numpy as np
 SMALL = 64              # up to this many quads, every other quad is a candidate
 NEIGHBOURS = (8, 32)    # candidates per quad taken from a reference sample, tried in turn
 MAX_ELEMENTS = 1 << 21  # samples x quads of positions copied at a time: bounds the temporaries
-CHUNK = 1 << 15         # candidate distances per numpy operation: stays in the cache
+CHUNK = 1 << 17         # candidate distances per numpy operation: about the cache's size
 # slack of the proof that the candidates hold the nearest quad: far above the rounding of the
 # coordinates (about 1e-16 of them), far below any motion that matters
 RELATIVE_SLACK = 1e-9
