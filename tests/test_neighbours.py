@@ -52,8 +52,16 @@ def test_the_distances_are_the_brute_force_ones_bit_for_bit(n, n_t, step):
     p = ring_walk(n, n_t, step, seed=n)
     want = brute_force(p)
     np.testing.assert_array_equal(per_sample_array(p), want)
-    # small blocks: the same
+    # small blocks of samples: the same
     np.testing.assert_array_equal(per_sample_array(p, max_elements=n), want)
+
+
+@pytest.mark.parametrize(("n", "chunk"), [(5, 12), (200, 40)])
+def test_small_operations_give_the_same_distances(n, chunk, monkeypatch):
+    # operations on a few candidates at a time: blocks of samples and of quads
+    monkeypatch.setattr(neighbours, "CHUNK", chunk)
+    p = ring_walk(n, 30, 0.1, seed=n)
+    np.testing.assert_array_equal(per_sample_array(p), brute_force(p))
 
 
 def test_the_windows_take_the_minimum_over_their_samples():
