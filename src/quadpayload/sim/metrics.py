@@ -69,7 +69,7 @@ def total_variation_rate(signal: np.ndarray, time: np.ndarray) -> float | np.nda
 def min_pairwise_distance(positions: np.ndarray, max_elements: int = MAX_ELEMENTS) -> float:
     """Smallest distance [m] between two of the points over time; positions (T, N, 3) [m];
     infinite for fewer than two points or no samples. Memory: about ``max_elements``
-    distances at a time (:func:`quadpayload.sim.neighbours.nearest_distances`)."""
+    positions at a time (:func:`quadpayload.sim.neighbours.nearest_distances`)."""
     n_t, n = positions.shape[:2]
     if n < 2 or n_t == 0:
         return math.inf
