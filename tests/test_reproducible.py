@@ -64,14 +64,16 @@ def _logs(folder: Path) -> dict[str, bytes]:
                 for name in ds.data_vars}
 
 
+def _pip(*args: str) -> None:
+    done = subprocess.run([sys.executable, "-m", "pip", *args], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr[-2000:]
+
+
 def _wheel_tree(tmp: Path) -> Path:
     wheels, target = tmp / "wheels", tmp / "installed"
-    for cmd in ([sys.executable, "-m", "pip", "wheel", "--no-deps",
-                 "-w", str(wheels), str(REPO)],
-                [sys.executable, "-m", "pip", "install", "--no-deps", "--target", str(target),
-                 *map(str, wheels.glob("quadpayload-*.whl"))]):
-        done = subprocess.run(cmd, capture_output=True, text=True)
-        assert done.returncode == 0, done.stderr[-2000:]
+    _pip("wheel", "--no-deps", "-w", str(wheels), str(REPO))
+    (wheel,) = wheels.glob("quadpayload-*.whl")
+    _pip("install", "--no-deps", "--target", str(target), str(wheel))
     return target
 
 
