@@ -78,9 +78,14 @@ class _VersionAction(argparse.Action):
 
 def _usage_errors() -> tuple[type[Exception], ...]:
     """The exceptions :func:`main` reports as bad input. A :class:`~quadpayload.ScenarioError`
-    can only have been raised once :mod:`quadpayload.config.scenario` (pydantic) was imported."""
-    scenario = sys.modules.get("quadpayload.config.scenario")
-    return (CliError,) if scenario is None else (scenario.ScenarioError, CliError)
+    can only have been raised once :mod:`quadpayload.config.scenario` (pydantic) was imported,
+    a broken plugin's error once :mod:`quadpayload.core.plugins` was."""
+    errors = [CliError]
+    for module, name in (("quadpayload.config.scenario", "ScenarioError"),
+                         ("quadpayload.core.plugins", "PluginError")):
+        if module in sys.modules:
+            errors.append(getattr(sys.modules[module], name))
+    return tuple(errors)
 
 
 def one_line(message: str) -> str:

@@ -1,4 +1,5 @@
-"""Imports the package's own stage parts, which register themselves (stages.register)."""
+"""Imports the package's own stage parts, which register themselves (stages.register), then
+the installed part plugins (core/plugins.py)."""
 
 from quadpayload.core import (
     environment,  # noqa: F401
@@ -15,3 +16,6 @@ from quadpayload.core.controllers import (  # noqa: F401
     smc_unknown,
 )
 from quadpayload.core.plants import cable, paper  # noqa: F401
+from quadpayload.core.plugins import load_plugins
+
+load_plugins()

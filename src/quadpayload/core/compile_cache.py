@@ -18,6 +18,8 @@ from pathlib import Path
 
 from numba.core import caching
 
+from quadpayload.core.plugins import plugin_source_files
+
 _PACKAGE = Path(__file__).resolve().parent.parent
 
 # the files whose source a compiled kernel may hold: every module of core/ and the engine
@@ -36,12 +38,15 @@ def kernel_source_files(package: Path = _PACKAGE) -> list[Path]:
 
 @functools.cache
 def source_hash(package: Path = _PACKAGE) -> str:
-    """SHA-256 of the kernel sources' relative paths and bytes: the stamp of every cached
-    kernel of this process (computed once: the sources a process compiled from are the ones it
+    """SHA-256 of the kernel sources' relative paths and bytes, and of the installed part
+    plugins' sources (an integrator holds their kernels too): the stamp of every cached kernel
+    of this process (computed once: the sources a process compiled from are the ones it
     imported)."""
     digest = hashlib.sha256()
-    for path in kernel_source_files(package):
-        digest.update(path.relative_to(package).as_posix().encode())
+    sources = [(p, p.relative_to(package).as_posix()) for p in kernel_source_files(package)]
+    sources += [(p, p.name) for p in plugin_source_files()]
+    for path, name in sources:
+        digest.update(name.encode())
         digest.update(b"\0")
         digest.update(path.read_bytes())
         digest.update(b"\0")

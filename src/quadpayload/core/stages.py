@@ -46,6 +46,7 @@ import numpy as np
 
 from quadpayload.config.parts import register_controller_section, register_kind
 from quadpayload.core.numerics import kernel
+from quadpayload.core.plugins import from_plugin
 
 STAGES = ("reference", "sensors", "controller", "actuators", "plant", "environment")
 
@@ -77,8 +78,9 @@ class Part:
     diagnostics: ClassVar[tuple[Diagnostic, ...]] = ()
     # the keys that bound memory(): named when a run would not fit
     memory_keys: ClassVar[tuple[str, ...]] = ("sim.t_final",)
-    # parts outside the package are compiled without the on-disk cache by default: the cache
-    # index pickles the parameter types by module name, which may not be importable later
+    # parts outside the package and its plugins are compiled without the on-disk cache by
+    # default: the cache index pickles the parameter types by module name, which may not be
+    # importable later (a plugin's module is: its entry point names it)
     cacheable: ClassVar[bool | None] = None
 
     def params(self, scenario, context: dict[str, Any]):
@@ -117,7 +119,8 @@ class Part:
     def is_cacheable(self) -> bool:
         if self.cacheable is not None:
             return self.cacheable
-        return type(self).__module__.startswith("quadpayload.")
+        module = type(self).__module__
+        return module.startswith("quadpayload.") or from_plugin(module)
 
 
 class Reference(Part):
