@@ -31,6 +31,25 @@ def test_saved_result_reads_back_as_the_dataset(sid, tmp_path):
     assert r.metrics() == of_dataset
 
 
+def test_the_logs_are_stored_compressed_without_loss(tmp_path):
+    """Every logged array is zlib-compressed on shuffled bytes, chunked along time, and reads
+    back bit for bit (a float64 stays float64)."""
+    import netCDF4
+
+    r = simulate(load_scenario("cable-nsmc", {"sim.t_final": 0.5}))
+    nc_path, _ = r.save(tmp_path)
+    ds = r.to_dataset()
+    with netCDF4.Dataset(nc_path) as nc:
+        for name in ("position", "u", "tension", "payload_position"):
+            var = nc.variables[name]
+            assert var.filters()["zlib"] and var.filters()["shuffle"], name
+            assert var.chunking()[0] == min(var.shape[0], 4096), name
+            assert var.dtype == np.float64
+    back = load_result(nc_path)
+    for name in ds.data_vars:
+        assert back[name].values.tobytes() == ds[name].values.tobytes(), name
+
+
 def test_logged_names_the_declared_diagnostics():
     r = simulate(load_scenario("cable-smc-known", {"sim.t_final": 0.2}))
     names = [d.name for d, _ in r.columns]

@@ -179,6 +179,21 @@ def _raise_if_the_file_cannot_grow(path: Path) -> None:
         raise OSError(exc.errno, os.strerror(exc.errno), str(path)) from None
 
 
+# lossless: zlib's fastest level on byte-shuffled values (the bytes of neighbouring samples of
+# a float line up, so they compress), in chunks of whole rows of up to this many samples
+COMPRESSION_LEVEL = 1
+CHUNK_SAMPLES = 4096
+
+
+def _compression(values: np.ndarray) -> dict:
+    """The netCDF4 storage options of a numeric variable: compressed and chunked along its
+    first dimension (time, for the logs), or none for a scalar or an empty one."""
+    if values.ndim == 0 or values.size == 0:
+        return {}
+    chunks = (min(values.shape[0], CHUNK_SAMPLES), *values.shape[1:])
+    return {"zlib": True, "complevel": COMPRESSION_LEVEL, "shuffle": True, "chunksizes": chunks}
+
+
 def _variable(nc, name: str, dims: tuple, values: np.ndarray, attrs: dict) -> None:
     if values.dtype.kind in "US":
         var = nc.createVariable(name, str, dims)
@@ -186,7 +201,7 @@ def _variable(nc, name: str, dims: tuple, values: np.ndarray, attrs: dict) -> No
             var[i] = str(v)
     else:
         fill = {"fill_value": np.nan} if values.dtype.kind == "f" else {}
-        var = nc.createVariable(name, values.dtype, dims, **fill)
+        var = nc.createVariable(name, values.dtype, dims, **fill, **_compression(values))
         var[...] = values
     if attrs:
         var.setncatts(attrs)
