@@ -149,8 +149,11 @@ def test_every_run_writes_result_and_metrics(study):
         if run != DIVERGING:
             assert metrics["t_end_s"] == pytest.approx(T_FINAL)
         # the viewer beside the result leaves the folder whole (its manifest still matches)
-        assert (out / run / "view.html").stat().st_size > 1_000_000   # plotly.js inside
+        view = (out / run / "view.html").read_text(encoding="utf-8")
+        assert 'src="../plotly.min.js"' in view and len(view) < 1_000_000
         load_result(out / run)
+    # the viewers share one plotly.js beside the runs
+    assert (out / "plotly.min.js").stat().st_size > 1_000_000
 
 
 def test_the_report_animation_is_a_short_gif_of_cable_nsmc(study):

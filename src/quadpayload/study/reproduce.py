@@ -24,7 +24,8 @@ in :mod:`quadpayload.study.report`.
 Output folder::
 
     DIR/<run>/result.nc, metrics.json     every run (Result.save; atomic)
-    DIR/<run>/view.html                   its interactive viewer (viz.viewer)
+    DIR/<run>/view.html                   its interactive viewer (viz.viewer), which loads
+    DIR/plotly.min.js                     the one plotly.js the viewers share
     DIR/figures/cable-nsmc_animation.gif  a short animation of the cable-plant NSMC run
     DIR/figures/<run>_<figure>.png|.pdf|.svg   per-run figures (viz.run_figures.RUN_FIGURES)
     DIR/figures/compare-<group>_<q>.png|.pdf|.svg  the group's runs overlaid per quantity
@@ -64,7 +65,7 @@ from quadpayload.study.errata import BY_ID, Erratum
 from quadpayload.study.records import RunRecord
 from quadpayload.study.report import write_report
 from quadpayload.study.summary import summary_table_text
-from quadpayload.study.tasks import compare_task, run_task, warm_up
+from quadpayload.study.tasks import compare_task, run_task, share_plotly_js, warm_up
 
 CHATTER_OVERRIDES: dict[str, Any] = {"sim.control": "sampled", "sim.control_rate": 100,
                                      "controller.gains": "paper-magnitudes",
@@ -251,6 +252,7 @@ def reproduce(out: str | Path, *, cable: bool = True, literal: bool = False,
         scenarios[s.run_id] = sc.model_copy(update={"name": s.run_id})
     out.mkdir(parents=True, exist_ok=True)
     (out / "figures").mkdir(exist_ok=True)
+    share_plotly_js(out)   # before the runs: their viewers load it
 
     groups: dict[str, list[RunSpec]] = {}
     for s in specs:

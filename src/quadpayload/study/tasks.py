@@ -79,13 +79,15 @@ VIEWER_FRAMES = 120
 
 def _views(ds, out: Path, spec: RunSpec) -> tuple[list[str], list[str]]:
     """The run's viewer ``<run>/view.html`` and, when ``spec.animation``, the GIF
-    ``figures/<run>_animation.gif``; one that fails is reported, not fatal."""
+    ``figures/<run>_animation.gif``; one that fails is reported, not fatal. The viewers load
+    the one plotly.js beside the runs (``DIR/plotly.min.js``, :func:`share_plotly_js`)."""
     from quadpayload.viz.animate import write_animation
-    from quadpayload.viz.viewer import write_view
+    from quadpayload.viz.viewer import PLOTLY_JS, write_view
 
     written, problems = [], []
     jobs = [(f"{spec.run_id}/{VIEWER}",
-             lambda path: write_view(ds, path, max_frames=VIEWER_FRAMES))]
+             lambda path: write_view(ds, path, max_frames=VIEWER_FRAMES,
+                                     plotly_js=f"../{PLOTLY_JS}"))]
     if spec.animation:
         jobs.append((f"figures/{spec.run_id}_animation.gif",
                      lambda path: write_animation(ds, path, **REPORT_ANIMATION)))
@@ -96,6 +98,14 @@ def _views(ds, out: Path, spec: RunSpec) -> tuple[list[str], list[str]]:
         except Exception as exc:  # a broken view must not lose the run
             problems.append(f"{rel}: {type(exc).__name__}: {exc}")
     return written, problems
+
+
+def share_plotly_js(out: Path) -> str:
+    """Write the plotly.js that the run viewers of ``out`` load; returns its name there."""
+    from quadpayload.viz.viewer import PLOTLY_JS, write_plotly_js
+
+    write_plotly_js(out)
+    return PLOTLY_JS
 
 
 def run_task(spec: RunSpec, scenario, out_dir: str, formats: Sequence[str]) -> dict[str, Any]:

@@ -241,16 +241,31 @@ gd.on('plotly_click', function (ev) {
 """
 
 
-def view_html(ds, *, max_frames: int = MAX_FRAMES) -> str:
-    """The viewer of ``ds`` as one self-contained HTML page (plotly.js inline)."""
+PLOTLY_JS = "plotly.min.js"
+
+
+def view_html(ds, *, max_frames: int = MAX_FRAMES, plotly_js: str | None = None) -> str:
+    """The viewer of ``ds`` as one HTML page: self-contained (plotly.js inline) by default, or
+    loading plotly.js from the relative URL ``plotly_js`` (viewers that share one copy, written
+    by :func:`write_plotly_js`)."""
     import plotly.io as pio
 
     fig = view_figure(ds, max_frames=max_frames)
-    return pio.to_html(fig, include_plotlyjs=True, full_html=True, validate=False,
-                       div_id=DIV_ID, auto_play=False, post_script=SEEK_SCRIPT,
+    return pio.to_html(fig, include_plotlyjs=True if plotly_js is None else plotly_js,
+                       full_html=True, validate=False, div_id=DIV_ID, auto_play=False,
+                       post_script=SEEK_SCRIPT,
                        config={"responsive": True, "displaylogo": False})
 
 
-def write_view(ds, path: str | Path, *, max_frames: int = MAX_FRAMES) -> Path:
+def write_view(ds, path: str | Path, *, max_frames: int = MAX_FRAMES,
+               plotly_js: str | None = None) -> Path:
     """Write :func:`view_html` of ``ds`` to ``path`` (through a temporary file)."""
-    return atomic_write_text(path, view_html(ds, max_frames=max_frames))
+    return atomic_write_text(path, view_html(ds, max_frames=max_frames, plotly_js=plotly_js))
+
+
+def write_plotly_js(folder: str | Path) -> Path:
+    """Write the plotly.js of the installed plotly into ``folder`` as :data:`PLOTLY_JS`, for
+    viewers that load it from there; returns its path."""
+    from plotly.offline import get_plotlyjs
+
+    return atomic_write_text(Path(folder) / PLOTLY_JS, get_plotlyjs())
