@@ -84,6 +84,17 @@ def test_plot_command_redraws_every_figure(result_nc, ds, tmp_path, capsys):
     assert not list((tmp_path / "figs").glob(".*"))        # no temporary files left
 
 
+def test_plot_takes_a_run_folder_as_animate_and_view_do(result_nc, tmp_path, capsys):
+    code = cli.main(["plot", str(result_nc.parent), "--out", str(tmp_path / "figs"),
+                     "--formats", "png"])
+    assert code == 0, capsys.readouterr().err
+    assert list((tmp_path / "figs").glob("cable-nsmc_*.png"))
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    assert cli.main(["plot", str(empty), "--out", str(tmp_path / "x")]) == 2
+    assert "not a run folder" in capsys.readouterr().err
+
+
 def test_plot_refuses_bad_input(tmp_path, capsys):
     assert cli.main(["plot", str(tmp_path / "missing.nc"), "--out", str(tmp_path)]) == 2
     junk = tmp_path / "junk.nc"

@@ -1,4 +1,4 @@
-"""``quadpayload plot RESULT.nc --out DIR``: every figure that applies to one run
+"""``quadpayload plot RUN_DIR --out DIR``: every figure that applies to one run
 (quadpayload.viz)."""
 
 from __future__ import annotations
@@ -7,17 +7,17 @@ import argparse
 from pathlib import Path
 
 from quadpayload.cli.app import EXIT_OK, CliError
-from quadpayload.cli.arguments import FIGURE_FORMATS, figure_formats, open_result, out_path
+from quadpayload.cli.arguments import FIGURE_FORMATS, figure_formats, open_run, out_path
 
 
 def add_plot(commands) -> None:
-    p = commands.add_parser("plot", help="redraw the figures of one result.nc",
+    p = commands.add_parser("plot", help="redraw the figures of one run",
                             description="Draw every figure that applies to one run (position, "
                                         "attitude errors, inputs, 3D trajectories, surfaces and "
                                         "Lyapunov function, lumped dynamics, network weights, "
                                         "cable tensions) as PNG, PDF and SVG into --out.")
-    p.add_argument("result", metavar="RESULT.nc", type=Path, help="a result.nc of 'run' or "
-                                                                  "'reproduce'")
+    p.add_argument("result", metavar="RUN_DIR", type=Path,
+                   help="a run folder (of 'run' or 'reproduce') or its result.nc")
     p.add_argument("--out", required=True, metavar="DIR", type=out_path, help="output folder")
     p.add_argument("--formats", type=figure_formats, default=FIGURE_FORMATS, metavar="LIST",
                    help="comma-separated subset of png, pdf, svg (default: all three)")
@@ -26,7 +26,7 @@ def add_plot(commands) -> None:
 
 
 def cmd_plot(args: argparse.Namespace) -> int:
-    ds = open_result(args.result)
+    ds = open_run(args.result)
     from quadpayload.viz.run_figures import write_run_figures
 
     try:
