@@ -297,8 +297,9 @@ def reproduce(out: str | Path, *, cable: bool = True, literal: bool = False,
                     problems += res["problems"]
                     bar.step(f"compare-{g}_{name}")
         else:
-            bar.note("compiling the kernels (cold: ~30-60 s)")
+            bar.note("compiling the kernels, or loading them from the cache")
             timings["warm_up"] = warm_up(scenarios[order[0].run_id])
+            bar.note(f"kernels ready in {timings['warm_up']:.0f} s")
             import matplotlib.figure  # noqa: F401  (imported once, inherited by the workers)
             import plotly.io  # noqa: F401  (the viewers')
 
