@@ -33,21 +33,12 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _machine_unit import machine_unit  # noqa: E402
 from _results import write_results  # noqa: E402
 from bench_ab import REPO, RESULTS, SetupError, base_venv, git  # noqa: E402
 
 COLD = "paper-nsmc,cable-geometric"
 SEQUENCE = "paper-smc-known,paper-smc-unknown,paper-nsmc,cable-nsmc,cable-geometric,field-nsmc"
-
-
-def machine_unit(rounds: int = 3) -> float:
-    """Seconds of the fixed pure-Python loop, best of ``rounds``."""
-    best = float("inf")
-    for _ in range(rounds):
-        start = time.perf_counter()
-        sum(i * i for i in range(3 * 10**7))
-        best = min(best, time.perf_counter() - start)
-    return best
 
 
 def timed_run(python: str, env: dict, sid: str, out: Path) -> float:

@@ -41,18 +41,11 @@ from pathlib import Path
 
 T_START = time.perf_counter()   # --phases: the process's own clock, before any import of ours
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _machine_unit import machine_unit  # noqa: E402
+
 LARGE = ["paper-smc-known", "--set", "formation.n=100000", "--set",
          "initial.quad_positions=null", "--set", "sim.t_final=0.01"]
-
-
-def machine_unit(rounds: int = 3) -> float:
-    """Seconds of a fixed pure-Python loop, best of ``rounds``: the machine unit (MU)."""
-    best = float("inf")
-    for _ in range(rounds):
-        t = time.perf_counter()
-        sum(i * i for i in range(3 * 10**7))
-        best = min(best, time.perf_counter() - t)
-    return best
 
 
 def cli_command() -> list[str]:
