@@ -13,6 +13,7 @@ cache like the package's own, and the cache's stamp covers their sources
 
 from __future__ import annotations
 
+import functools
 import importlib.util
 from importlib.metadata import EntryPoint, entry_points
 from pathlib import Path
@@ -24,8 +25,11 @@ class PluginError(ImportError):
     """An installed part plugin failed to load (bad input from the environment: exit 2)."""
 
 
+@functools.cache
 def plugin_entry_points() -> tuple[EntryPoint, ...]:
-    """The entry points of :data:`GROUP`, sorted by name (one load order on every machine)."""
+    """The entry points of :data:`GROUP`, sorted by name (one load order on every machine);
+    read once per process (a scan of every installed distribution), as the sources a process
+    compiles from are those it found at start."""
     return tuple(sorted(entry_points(group=GROUP), key=lambda ep: ep.name))
 
 
