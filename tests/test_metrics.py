@@ -176,14 +176,19 @@ def test_metrics_of_a_hand_made_run():
     # u1 = 10 + 1.5 sin(4 pi t): peak 11.5, mean over the window 10 (whole periods and one
     # zero), total variation 4 A f = 12 per second
     assert q1["peak_abs_u"]["u1"] == pytest.approx(HOVER + AMP, rel=1e-12)
-    assert q1["steady_abs_u"]["u1"] == pytest.approx(HOVER, rel=1e-12)
+    assert q1["steady_mean_abs_u"]["u1"] == pytest.approx(HOVER, rel=1e-12)
+    assert q1["steady_mean_u"]["u1"] == pytest.approx(HOVER, rel=1e-12)
+    # RMS sqrt(10^2 + 1.5^2 / 2), to the one extra sample at a zero of the sine
+    assert q1["steady_rms_u"]["u1"] == pytest.approx(math.sqrt(HOVER**2 + AMP**2 / 2),
+                                                     rel=1e-5)
     assert q1["chattering_tv_per_s"]["u1"] == pytest.approx(4 * AMP * FREQ, rel=1e-12)
     assert q1["chattering_hf_share"]["u1"] < 1e-3      # 2 Hz, under the 5 Hz cutoff
-    # u2 = -2: |u| is 2, no variation
-    assert (q1["peak_abs_u"]["u2"], q1["steady_abs_u"]["u2"]) == (2.0, 2.0)
+    # u2 = -2: |u| is 2, its signed mean -2, no variation
+    assert (q1["peak_abs_u"]["u2"], q1["steady_mean_abs_u"]["u2"]) == (2.0, 2.0)
+    assert (q1["steady_mean_u"]["u2"], q1["steady_rms_u"]["u2"]) == (-2.0, 2.0)
     assert (q1["chattering_tv_per_s"]["u2"], q1["chattering_hf_share"]["u2"]) == (0.0, 0.0)
     # u4 of quad 2 steps 4 -> 1 at 1 s: the peak sees it, the windows after 20 s do not
-    assert (q2["peak_abs_u"]["u4"], q2["steady_abs_u"]["u4"]) == (4.0, 1.0)
+    assert (q2["peak_abs_u"]["u4"], q2["steady_mean_abs_u"]["u4"]) == (4.0, 1.0)
     assert q2["chattering_tv_per_s"]["u4"] == 0.0
     assert m["min_quad_distance_m"] == pytest.approx(3.0, rel=1e-15)
     assert m["min_quad_payload_distance_m"] == pytest.approx(2.5, rel=1e-15)  # 1.5, 2: 3-4-5
@@ -201,7 +206,8 @@ def test_headline_takes_the_worst_quad():
     assert h["status"] == "completed"
     assert h["steady_ez_m"] == pytest.approx(0.3, rel=1e-12)        # |-0.3| of quad 1
     assert h["rms_ey_m"] == pytest.approx(0.05, rel=1e-12)          # quad 2
-    assert (h["peak_u1"], h["peak_u4"], h["steady_u4"]) == (pytest.approx(11.5), 4.0, 1.0)
+    assert (h["peak_u1"], h["peak_u4"], h["steady_mean_abs_u4"]) == (pytest.approx(11.5), 4.0, 1.0)
+    assert (h["steady_mean_u2"], h["steady_mean_abs_u2"]) == (-2.0, 2.0)   # quad 1: u2 = -2
     assert h["tv_u1_per_s"] == pytest.approx(12.0, rel=1e-12)
     assert (h["min_quad_distance_m"], h["min_quad_payload_distance_m"]) == \
         (pytest.approx(3.0), pytest.approx(2.5))

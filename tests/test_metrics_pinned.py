@@ -89,6 +89,9 @@ def case_arrays(name: str) -> tuple[tuple, dict]:
         force = rng.uniform(0.0, 6.0, (n_t, n, 4))
         kwargs["rotor_force"] = force
         kwargs["rotor_saturated"] = (force > 5.7).astype(float)
+        # what the controller asked for: the demand reaches past both limits
+        kwargs.update(commanded=u - 11.0, rotor_demand=1.1 * force - 0.2, f_max=5.7,
+                      actuators="rotors", safety=0.5)
     return (time, position, error, u), kwargs
 
 

@@ -83,10 +83,27 @@ def test_turbulence_replays_from_the_seed():
 
 
 @pytest.mark.parametrize(("over", "message"), [
-    ({"environment.wind.mean": [1.0, 0.0, 0.0]}, "environment.wind: set environment.model"),
+    ({"environment.model": "none", "environment.wind.mean": [1.0, 0.0, 0.0]},
+     "environment.wind: set environment.model"),
     ({**WIND, "environment.wind.turbulence": "dryden", "sim.integrator": "rk45"},
      "sim.integrator: rk45 cannot integrate turbulence"),
 ])
 def test_wind_that_cannot_run_is_refused(over, message):
     with pytest.raises(ScenarioError, match=message):
         load_scenario("paper-nsmc", over)
+
+
+def test_a_wind_key_selects_the_wind_as_a_sensor_level_selects_the_noise():
+    # environment.model left out: wind when a wind key differs from still air, else none; the
+    # resolved scenario writes it as null and reads back the same
+    from quadpayload.config.scenario import scenario_from_yaml, scenario_yaml
+
+    windy = load_scenario("paper-nsmc", {"environment.wind.mean": [1.0, 0.0, 0.0]})
+    assert windy.environment.model == "wind"
+    assert load_scenario("paper-nsmc").environment.model == "none"
+    assert load_scenario("paper-nsmc", {"environment.wind.mean": [0.0, 0.0, 0.0]}
+                         ).environment.model == "none"
+    for s in (windy, load_scenario("paper-nsmc")):
+        text = scenario_yaml(s)
+        assert "model: null" in text.split("environment:", 1)[1].split("\n")[1]
+        assert scenario_from_yaml(text) == s

@@ -188,15 +188,45 @@ class EnvironmentConfig(_StageChoice):
 
     stage = "environment"
     model: str = Field("none", description="a registered environment part; none: still air, "
-                                            "wind: the wind of environment.wind")
+                                            "wind: the wind of environment.wind; absent or "
+                                            "null: wind when a wind key is set, else none")
     wind: WindConfig = Field(WindConfig(), description="the wind (environment.model: wind)")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _model_from_wind(cls, data):
+        if not isinstance(data, dict) or data.get("model") is not None:
+            return data
+        return {**data, "model": _environment_of(data)}
+
+    @model_serializer(mode="wrap")
+    def _model_as_null(self, handler):
+        dumped = handler(self)
+        if isinstance(dumped, dict) and dumped.get("model") == _environment_of(dumped):
+            return {**dumped, "model": None}
+        return dumped
 
     @model_validator(mode="after")
     def _wind_needs_its_model(self):
         if self.model != "wind" and self.wind != WindConfig():
-            raise ValueError(f"environment.wind: set environment.model to 'wind' to use it "
+            raise ValueError(f"environment.wind: set environment.model to 'wind' (or leave it out) "
+                             f"to use it "
                              f"(environment.model is {self.model!r})")
         return self
+
+
+def _environment_of(data: dict) -> str:
+    """The part an environment mapping selects without ``model``: ``wind`` when its wind
+    differs from still air, else ``none`` (an invalid wind selects ``wind``, whose own checks
+    then name the key)."""
+    wind = data.get("wind")
+    if wind is None:
+        return "none"
+    try:
+        calm = WindConfig.model_validate(wind) == WindConfig()
+    except ValueError:
+        return "wind"
+    return "none" if calm else "wind"
 
 
 class ControllerSection(Section):

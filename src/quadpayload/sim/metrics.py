@@ -1,14 +1,21 @@
 """Metrics (errata, metrics), pure functions of a run's arrays (time, positions, errors, inputs,
 tensions); :func:`compute_metrics` gives the whole ``metrics.json`` mapping of a run.
 
-Per quad and axis: steady error (mean e over the last ``steady_window`` s), RMS error over the
-whole run and after ``transient`` s; per input: peak |u|, steady |u| (mean over the last window),
-chattering as total variation per second after ``transient`` s and as the share of the input's
-variance above ``hf_cutoff`` Hz. Plus two safety figures the paper never reports: the smallest
-distance between two quads (over the whole run and after ``transient`` s, for the team and for
-each quad to its nearest neighbour) and between a quad and the payload. With a payload, its
-steady and RMS position errors (the ``payload`` block). With rotor-level actuators, per
-quad: the share of the logged samples at which any rotor is at a limit, and the peak rotor force.
+Per quad and axis: steady error (the signed mean of e over the last ``steady_window`` s), RMS
+error over the whole run and after ``transient`` s; per input: peak |u| and, over the last
+window, the signed mean of u, the mean of |u| and the RMS of u (a chattering input's mean |u|
+is far above its mean), chattering as total variation per second after ``transient`` s and as
+the share of the input's variance above ``hf_cutoff`` Hz. Plus two safety figures the paper
+never reports: the smallest distance between two quads (over the whole run and after
+``transient`` s, for the team and for each quad to its nearest neighbour) and between a quad
+and the payload. With a payload, its steady and RMS position errors (the ``payload`` block).
+With rotor-level actuators, per quad: the share of the logged samples at which any rotor is at
+a limit, and the peak rotor force.
+
+Two verdicts on every run: ``feasibility`` (what the commanded inputs ask of the rotors: the
+share of samples with negative thrust or a rotor force outside [0, f_max], whatever the
+actuators do with it) and, for a completed run, ``settling`` (whether its errors settle: no
+limit cycle, no growth, no two quads inside the safety distance after the transient).
 """
 
 from __future__ import annotations
@@ -109,11 +116,14 @@ def min_distance_to(positions: np.ndarray, point: np.ndarray,
 # the per-quad metrics in the order metrics.json lists them: name, the components of each
 # quad's entry (None: one number)
 ERROR_METRICS = ("steady_error_m", "rms_error_m", "rms_error_after_transient_m")
-INPUT_METRICS = ("peak_abs_u", "steady_abs_u", "chattering_tv_per_s", "chattering_hf_share")
+INPUT_METRICS = ("peak_abs_u", "steady_mean_u", "steady_mean_abs_u", "steady_rms_u",
+                 "chattering_tv_per_s", "chattering_hf_share")
 DISTANCE_METRICS = ("min_quad_distance_m", "min_quad_distance_after_transient_m")
 ROTOR_METRICS = ("rotor_saturation_fraction", "peak_rotor_force_n")
+FEASIBILITY_METRICS = ("negative_thrust_share", "min_thrust_n", "rotor_out_of_range_share",
+                       "min_rotor_demand_n", "max_rotor_demand_n")
 COMPONENTS = {**dict.fromkeys(ERROR_METRICS, AXES), **dict.fromkeys(INPUT_METRICS, INPUTS),
-              **dict.fromkeys(DISTANCE_METRICS + ROTOR_METRICS)}
+              **dict.fromkeys(DISTANCE_METRICS + ROTOR_METRICS + FEASIBILITY_METRICS)}
 # samples x quads of one block of the per-quad metrics: its copies and FFT stay in the cache
 QUAD_BLOCK_ELEMENTS = 1 << 16
 
@@ -153,7 +163,10 @@ def quad_metric_arrays(time: np.ndarray, error: np.ndarray, u: np.ndarray, stead
         for k in range(4):
             x = np.ascontiguousarray(u[:, a:b, k].T)
             out["peak_abs_u"][a:b, k] = np.abs(x).max(axis=1)
-            out["steady_abs_u"][a:b, k] = np.abs(x[:, steady]).mean(axis=1)
+            held = x[:, steady]
+            out["steady_mean_u"][a:b, k] = held.mean(axis=1)
+            out["steady_mean_abs_u"][a:b, k] = np.abs(held).mean(axis=1)
+            out["steady_rms_u"][a:b, k] = rms(held)
             x_after = x[:, after]    # each row still contiguous
             out["chattering_tv_per_s"][a:b, k] = total_variation_rate(x_after, t_after)
             out["chattering_hf_share"][a:b, k] = high_frequency_share(x_after, dt, hf_cutoff)
@@ -166,6 +179,87 @@ def rotor_metric_arrays(rotor_force: np.ndarray, rotor_saturated: np.ndarray
     rotor forces, ``rotor_saturated`` (T, N, 4) 1 where a commanded force is at a limit."""
     return {"rotor_saturation_fraction": np.any(rotor_saturated > 0, axis=2).mean(axis=0),
             "peak_rotor_force_n": rotor_force.max(axis=(0, 2))}
+
+
+def _outside(rotor_demand: np.ndarray, f_max: float) -> np.ndarray:
+    """(T, N): True where a quad's demanded rotor force (T, N, 4) leaves [0, f_max]."""
+    return ((rotor_demand < 0.0) | (rotor_demand > f_max)).any(axis=2)
+
+
+def feasibility_arrays(commanded: np.ndarray, rotor_demand: np.ndarray, f_max: float
+                       ) -> dict[str, np.ndarray]:
+    """What the controller asks of each quad's rotors, (N,) each: ``commanded`` (T, N, 4) the
+    controller's inputs (u1 [N] first), ``rotor_demand`` (T, N, 4) [N] the rotor forces that
+    eq. 2 needs for them, ``f_max`` [N] one rotor's limit. The share of samples with u1 < 0 (a
+    rotor cannot pull) and the smallest u1; the share with a demanded rotor force outside
+    [0, f_max] and the smallest and largest demand."""
+    outside = _outside(rotor_demand, f_max)
+    return {"negative_thrust_share": (commanded[:, :, 0] < 0.0).mean(axis=0),
+            "min_thrust_n": commanded[:, :, 0].min(axis=0),
+            "rotor_out_of_range_share": outside.mean(axis=0),
+            "min_rotor_demand_n": rotor_demand.min(axis=(0, 2)),
+            "max_rotor_demand_n": rotor_demand.max(axis=(0, 2))}
+
+
+def feasibility_block(commanded: np.ndarray, rotor_demand: np.ndarray, f_max: float,
+                      actuators: str) -> dict:
+    """The team's ``feasibility`` block of metrics.json (see :func:`feasibility_arrays`): a
+    sample counts when any quad's demand is outside; ``feasible`` when none is. ``actuators``
+    names the run's actuator model: with ``ideal`` the plant takes the inputs as commanded,
+    negative thrust included."""
+    negative = commanded[:, :, 0] < 0.0
+    outside = _outside(rotor_demand, f_max)
+    return {"actuators": actuators, "f_max_n": float(f_max),
+            "negative_thrust_share": float(negative.any(axis=1).mean()),
+            "min_thrust_n": float(commanded[:, :, 0].min()),
+            "rotor_out_of_range_share": float(outside.any(axis=1).mean()),
+            "min_rotor_demand_n": float(rotor_demand.min()),
+            "max_rotor_demand_n": float(rotor_demand.max()),
+            "feasible": not bool(outside.any() or negative.any())}
+
+
+# a run settles when, over its steady window, no quad's position error moves by more than this
+# (peak to peak, any axis), its error RMS has not grown by GROWTH_LIMIT over the window before,
+# and no two quads are closer than the safety distance after the transient
+SETTLE_BAND_M = 0.2
+GROWTH_LIMIT = 1.5
+GROWTH_FLOOR_M = 0.01      # an RMS below this is settled whatever its ratio
+SAFETY_ARM_LENGTHS = 4.0   # the safety distance in arm lengths: the rotor discs of two quads
+
+
+def safety_distance(arm_length: float) -> float:
+    """The safety distance [m] between two quads' centres: :data:`SAFETY_ARM_LENGTHS` arm
+    lengths ``arm_length`` [m] (centre to rotor), so that two rotor discs keep apart."""
+    return SAFETY_ARM_LENGTHS * arm_length
+
+
+def settling(time: np.ndarray, error: np.ndarray, steady: np.ndarray, nearest_after: float,
+             safety: float, steady_window: float, short: bool) -> dict:
+    """Whether a completed run settles (the ``settling`` block of metrics.json): ``error``
+    (T, N, 3) [m] the quads' position errors, ``steady`` the steady window's mask,
+    ``nearest_after`` [m] the closest two quads after the transient, ``safety`` [m] the safety
+    distance. ``settled`` is None for a run shorter than its windows, else True or False with
+    the ``reasons`` it is not."""
+    held = error[steady]
+    oscillation = float((held.max(axis=0) - held.min(axis=0)).max())
+    before = (time >= time[-1] - 2.0 * steady_window) & ~steady
+    norm = np.linalg.norm(error, axis=2)
+    rms_last = float(rms(norm[steady].ravel()))
+    rms_before = float(rms(norm[before].ravel())) if before.sum() >= 2 else math.nan
+    growth = rms_last / rms_before if rms_before > 0.0 else math.nan
+    reasons = []
+    if oscillation > SETTLE_BAND_M:
+        reasons.append(f"limit cycle: the errors swing {oscillation:.3g} m peak to peak over "
+                       f"the last {steady_window:g} s")
+    if growth > GROWTH_LIMIT and rms_last > GROWTH_FLOOR_M:
+        reasons.append(f"errors growing: RMS x{growth:.2f} over the last {steady_window:g} s")
+    if nearest_after < safety:
+        reasons.append(f"quads {nearest_after:.2f} m apart, inside the safety distance "
+                       f"{safety:.2f} m")
+    return {"band_m": SETTLE_BAND_M, "oscillation_m": oscillation,
+            "error_rms_growth": None if math.isnan(growth) else growth,
+            "safety_distance_m": safety, "settled": None if short else not reasons,
+            "reasons": reasons}
 
 
 def quad_records(arrays: dict[str, np.ndarray]) -> list[dict]:
@@ -231,7 +325,10 @@ def compute_metrics(time: np.ndarray, position: np.ndarray, position_error: np.n
                     u: np.ndarray, *, payload_position: np.ndarray | None = None,
                     payload_position_d: np.ndarray | None = None,
                     tension: np.ndarray | None = None, rotor_force: np.ndarray | None = None,
-                    rotor_saturated: np.ndarray | None = None, status: str = "completed",
+                    rotor_saturated: np.ndarray | None = None,
+                    commanded: np.ndarray | None = None, rotor_demand: np.ndarray | None = None,
+                    f_max: float | None = None, actuators: str = "ideal",
+                    safety: float = 0.0, status: str = "completed",
                     message: str = "completed", steady_window: float = 20.0,
                     transient: float = 20.0, hf_cutoff: float = 5.0) -> dict:
     """The ``metrics.json`` mapping of a run (see the module docstring); JSON-ready.
@@ -248,6 +345,12 @@ def compute_metrics(time: np.ndarray, position: np.ndarray, position_error: np.n
     tension : (T, N) array, N, the cables' tensions (with a payload).
     rotor_force, rotor_saturated : (T, N, 4) arrays, N and 0/1, with rotor-level actuators
         (each quad then gets ``rotor_saturation_fraction`` and ``peak_rotor_force_n``).
+    commanded, rotor_demand : (T, N, 4) arrays, the controller's inputs and the rotor forces
+        [N] eq. 2 needs for them, with ``f_max`` [N] one rotor's limit and ``actuators`` the
+        run's actuator model: each quad and the ``feasibility`` block get
+        :func:`feasibility_arrays` (None: no feasibility figures).
+    safety : m, the safety distance between two quads (:func:`safety_distance`) that the
+        ``settling`` block judges a completed run by (0: distance not judged).
     status, message : the run's status word (``completed`` / ``diverged``) and its one line.
     steady_window, transient : s; hf_cutoff : Hz.
 
@@ -269,6 +372,9 @@ def compute_metrics(time: np.ndarray, position: np.ndarray, position_error: np.n
     arrays["min_quad_distance_after_transient_m"] = nearest_after
     if rotor_force is not None and rotor_saturated is not None:
         arrays.update(rotor_metric_arrays(rotor_force, rotor_saturated))
+    feasible = commanded is not None and rotor_demand is not None and f_max is not None
+    if feasible:
+        arrays.update(feasibility_arrays(commanded, rotor_demand, f_max))
     n = position.shape[1]
     with paused_gc():
         records = quad_records(arrays)
@@ -289,6 +395,12 @@ def compute_metrics(time: np.ndarray, position: np.ndarray, position_error: np.n
         "min_quad_payload_distance_m": None,
         "max_tension_n": None,
     }
+    if feasible:
+        out["feasibility"] = feasibility_block(commanded, rotor_demand, f_max, actuators)
+    if status == "completed":
+        nearest_team = float(nearest_after.min()) if n >= 2 else math.inf
+        out["settling"] = settling(time, position_error, steady, nearest_team, safety,
+                                   steady_window, short)
     if payload_position is not None:
         out["min_quad_payload_distance_m"] = min_distance_to(position, payload_position)
         out["max_tension_n"] = None if tension is None else float(tension.max())
@@ -308,7 +420,8 @@ def headline(metrics: dict) -> dict:
         row[f"rms_e{a}_m"] = max(d["rms_error_m"][a] for d in q)
     for n in INPUTS:
         row[f"peak_{n}"] = max(d["peak_abs_u"][n] for d in q)
-        row[f"steady_{n}"] = max(d["steady_abs_u"][n] for d in q)
+        row[f"steady_mean_{n}"] = max((d["steady_mean_u"][n] for d in q), key=abs)
+        row[f"steady_mean_abs_{n}"] = max(d["steady_mean_abs_u"][n] for d in q)
         row[f"tv_{n}_per_s"] = max(d["chattering_tv_per_s"][n] for d in q)
     row["min_quad_distance_m"] = metrics["min_quad_distance_m"]
     row["min_quad_distance_after_transient_m"] = metrics.get(

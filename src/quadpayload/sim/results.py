@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import json
+from collections import namedtuple
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -19,6 +20,8 @@ from quadpayload.sim.store import (
     write_netcdf,
     write_run_folder,
 )
+
+_Ratio = namedtuple("_Ratio", "b_over_d")   # what eq. 2's inverse reads of the frame
 
 
 @dataclass
@@ -154,9 +157,12 @@ class Result:
     def metrics(self) -> dict:
         """The run's ``metrics.json`` mapping (:func:`quadpayload.sim.metrics.compute_metrics`
         on its arrays)."""
+        from quadpayload.sim.metrics import safety_distance
+
         payload = self.payload_states
         logged = {d.name for d, _ in self.columns}
         rotors = {"rotor_force", "rotor_saturated"} <= logged
+        commanded, demand, f_max = self.rotor_demand()
         metrics = compute_metrics(
             self.time, self.quad_states[:, :, 0:3], self.position_error, self.logged("u"),
             payload_position=None if payload is None else payload[:, 0:3],
@@ -164,10 +170,29 @@ class Result:
             tension=self.logged("tension") if "tension" in logged else None,
             rotor_force=self.logged("rotor_force") if rotors else None,
             rotor_saturated=self.logged("rotor_saturated") if rotors else None,
+            commanded=commanded, rotor_demand=demand, f_max=f_max,
+            actuators=self.scenario.actuators.model,
+            safety=safety_distance(self.scenario.quadrotor.arm_length),
             status=self.status_word, message=self.message)
         if self.scenario.faults:
             metrics["faults"] = self.faults
         return metrics
+
+    def rotor_demand(self) -> tuple[np.ndarray, np.ndarray, float]:
+        """What the controller asked for: its inputs (T, N, 4) (``u_cmd`` where the actuators
+        log it, else ``u``), the rotor forces (T, N, 4) [N] that eq. 2 needs for them
+        (:func:`~quadpayload.core.plants.quadrotor.rotor_forces`) and one rotor's limit f_max
+        [N] of the frame (:func:`~quadpayload.core.actuators.rotors.force_limit`, which with
+        ideal actuators is the limit rotors of ``actuators.thrust_to_weight`` would have)."""
+        from quadpayload.core.actuators.rotors import force_limit
+        from quadpayload.core.plants.quadrotor import rotor_forces
+
+        logged = {d.name for d, _ in self.columns}
+        commanded = self.logged("u_cmd" if "u_cmd" in logged else "u")
+        q = self.scenario.quadrotor
+        ratio = _Ratio(b_over_d=float(q.lift_coefficient / q.moment_factor))
+        demand = np.stack(rotor_forces.py_func(np.moveaxis(commanded, 2, 0), ratio), axis=2)
+        return commanded, demand, force_limit(self.scenario)
 
     @property
     def faults(self) -> list[dict]:

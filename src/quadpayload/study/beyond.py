@@ -16,9 +16,17 @@ import io
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from quadpayload.study.document import Paragraph, Section, claims_table, status_tone, toned_table
+from quadpayload.study.document import Paragraph, Section, claims_table, toned_table
 from quadpayload.study.records import RunRecord
-from quadpayload.study.summary import fmt
+from quadpayload.study.summary import (
+    FEASIBILITY_COLUMNS,
+    NOT_SETTLED,
+    feasibility_text,
+    fmt,
+    run_verdict,
+    verdict_text,
+    verdict_tone_of_run,
+)
 from quadpayload.study.verdicts import (
     DIFFERS,
     PARTLY,
@@ -248,15 +256,19 @@ def evaluate_beyond(records: Mapping[str, RunRecord]) -> list[ClaimResult]:
 # --- the comparison of every controller ---------------------------------------------------------
 
 COMPARISON_COLUMNS = (
-    "run", "plant", "controller", "status", "steady_ex_m", "steady_ey_m", "steady_ez_m",
-    "rms_ex_m", "rms_ey_m", "rms_ez_m", "payload_steady_m", "payload_rms_m",
-    "min_quad_distance_m", "min_quad_distance_after_transient_m", "peak_u1_n", "steady_u1_n",
-    "tv_u123_per_s")
+    "run", "plant", "controller", "status", "verdict", "steady_ex_m", "steady_ey_m",
+    "steady_ez_m", "rms_ex_m", "rms_ey_m", "rms_ez_m", "payload_steady_m", "payload_rms_m",
+    "min_quad_distance_m", "min_quad_distance_after_transient_m", "peak_u1_n",
+    "steady_mean_u1_n", "tv_u123_per_s", *FEASIBILITY_COLUMNS)
 COMPARISON_HEADINGS = (
-    "run", "plant", "controller", "status", "steady |e_x| [m]", "steady |e_y| [m]",
-    "steady |e_z| [m]", "RMS e_x [m]", "RMS e_y [m]", "RMS e_z [m]", "payload steady |e| [m]",
+    "run", "plant", "controller", "verdict", "|mean e_x| [m]", "|mean e_y| [m]",
+    "|mean e_z| [m]", "RMS e_x [m]", "RMS e_y [m]", "RMS e_z [m]", "payload |mean e| [m]",
     "payload RMS |e| [m]", "min quad-quad [m]", "min quad-quad after 20 s [m]", "peak u1 [N]",
-    "steady u1 [N]", "TV u1..u3 [N/s]")
+    "mean u1 [N]", "TV u1..u3 [N/s]", "rotor demand")
+# the columns of a steady state, empty for a run that does not settle
+COMPARISON_STEADY = ("steady_ex_m", "steady_ey_m", "steady_ez_m", "payload_steady_m",
+                     "steady_mean_u1_n")
+TEXT_COLUMNS = ("run", "plant", "controller", "status", "verdict", "actuators")
 COMPARED_GROUPS = ("paper", "cable", "beyond")
 
 
@@ -271,9 +283,12 @@ def comparison_rows(records: Sequence[RunRecord]) -> list[dict[str, Any]]:
         if s is not None and s.sim.control == "sampled":
             continue
         m = r.metrics
+        verdict, reason = run_verdict(r)
+        feasibility = m.get("feasibility") or {}
         rows.append({
             "run": r.run_id, "plant": "P1" if s is not None and s.plant.model == "paper"
             else "P2", "controller": r.label, "status": r.status,
+            "verdict": verdict_text(verdict, reason),
             "steady_ex_m": r.worst("steady_error_m", "x"),
             "steady_ey_m": r.worst("steady_error_m", "y"),
             "steady_ez_m": r.worst("steady_error_m", "z"),
@@ -283,8 +298,12 @@ def comparison_rows(records: Sequence[RunRecord]) -> list[dict[str, Any]]:
             "payload_rms_m": r.payload_error("rms_error_m"),
             "min_quad_distance_m": m.get("min_quad_distance_m"),
             "min_quad_distance_after_transient_m": m.get("min_quad_distance_after_transient_m"),
-            "peak_u1_n": r.worst("peak_abs_u", "u1"), "steady_u1_n": r.worst("steady_abs_u", "u1"),
-            "tv_u123_per_s": r.worst("chattering_tv_per_s", "u1", "u2", "u3")})
+            "peak_u1_n": r.worst("peak_abs_u", "u1"),
+            "steady_mean_u1_n": max((q["steady_mean_u"]["u1"] for q in m["quads"]), key=abs),
+            "tv_u123_per_s": r.worst("chattering_tv_per_s", "u1", "u2", "u3"),
+            **{c: feasibility.get(c) for c in FEASIBILITY_COLUMNS}})
+        if verdict == NOT_SETTLED:
+            rows[-1].update(dict.fromkeys(COMPARISON_STEADY))
     return rows
 
 
@@ -303,18 +322,19 @@ def read_comparison_csv(text: str) -> list[dict[str, Any]]:
     """The rows of a ``comparison.csv`` (numbers as floats, empty cells as None)."""
     rows = []
     for raw in csv.DictReader(io.StringIO(text)):
-        rows.append({k: (None if v == "" else v if k in ("run", "plant", "controller", "status")
-                         else float(v)) for k, v in raw.items()})
+        rows.append({k: (None if v == "" else v if k in TEXT_COLUMNS else float(v))
+                     for k, v in raw.items()})
     return rows
 
 
 def comparison_table(rows: Sequence[Mapping[str, Any]]):
     """The comparison as a document table (worst quad per column)."""
-    body = [[row["run"], row["plant"], row["controller"], row["status"],
-             *(fmt(row[c], 3) for c in COMPARISON_COLUMNS[4:14]),
-             fmt(row["peak_u1_n"], 1), fmt(row["steady_u1_n"], 2),
-             fmt(row["tv_u123_per_s"], 3)] for row in rows]
-    return toned_table(COMPARISON_HEADINGS, body, {"status": status_tone})
+    body = [[row["run"], row["plant"], row["controller"], row["verdict"],
+             *(fmt(row[c], 3) for c in COMPARISON_COLUMNS[5:15]),
+             fmt(row["peak_u1_n"], 1), fmt(row["steady_mean_u1_n"], 2),
+             fmt(row["tv_u123_per_s"], 3), feasibility_text(row)] for row in rows]
+    return toned_table(COMPARISON_HEADINGS, body, {"verdict": verdict_tone_of_run})
+
 
 
 def beyond_sections(records: Sequence[RunRecord]) -> list[Section]:
@@ -332,8 +352,11 @@ def beyond_sections(records: Sequence[RunRecord]) -> list[Section]:
                   "surfaces (surface: integral) and super-twisting switching. The targets are "
                   "the project's, not the paper's."),
         claims_table(evaluate_beyond(by_id), headings=CLAIM_HEADINGS),
-        Paragraph("Every controller on P1 and P2 (worst quad per column; steady = mean over "
-                  "the last 20 s; the payload columns are the norm of the payload's position "
-                  "error, P2 only; TV = total variation per second after 20 s). "
+        Paragraph("Every controller on P1 and P2 (worst quad per column; mean = the signed "
+                  "mean over the last 20 s, none for a run that does not settle; the payload "
+                  "columns are the norm of the payload's position error, P2 only; TV = total "
+                  "variation per second after 20 s; rotor demand = the share of samples in "
+                  "which the commanded thrust is negative or a rotor force that eq. 2 needs "
+                  "is outside [0, f_max], applied as asked by the ideal actuators). "
                   "`comparison.csv` holds the same table."),
         comparison_table(comparison_rows(records))])]

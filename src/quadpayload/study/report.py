@@ -29,13 +29,20 @@ from quadpayload.study.document import (
     Section,
     Table,
     claims_table,
-    status_tone,
     toned_table,
     verdict_tone,
 )
 from quadpayload.study.errata import BY_ID, ERRATA_HEADER, TYPOS, errata_rows
 from quadpayload.study.records import RunRecord, overrides_text
-from quadpayload.study.summary import fmt, summary_csv_text, summary_rows, tv_max
+from quadpayload.study.summary import (
+    feasibility_text,
+    fmt,
+    summary_csv_text,
+    summary_rows,
+    tv_max,
+    verdict_text,
+    verdict_tone_of_run,
+)
 from quadpayload.study.verdicts import ClaimResult, claims_json
 
 TITLE = "Reproduction of the neuro-sliding-mode formation study"
@@ -134,24 +141,28 @@ def _claims(claims: Sequence[ClaimResult]) -> Section:
 def _summary(records: list[RunRecord]) -> Section:
     rows = []
     for row in summary_rows(records):
-        status = row["status"]
-        if status != "completed":
-            msg = str(row["status_message"] or "")
-            status = msg if msg.startswith(status) else f"{status}: {msg}"
-        rows.append([row["run"], status,
+        verdict = verdict_text(row["verdict"], row["verdict_reason"])
+        rows.append([row["run"], verdict,
                      fmt(row["steady_ex_m"]), fmt(row["steady_ey_m"]), fmt(row["steady_ez_m"]),
                      fmt(row["rms_ex_m"]), fmt(row["rms_ey_m"]), fmt(row["rms_ez_m"]),
-                     fmt(row["peak_u1"], 1), fmt(row["steady_u1"], 2), fmt(row["peak_u4"], 2),
-                     fmt(tv_max(row), 1), fmt(row["min_quad_distance_m"], 2),
-                     fmt(row["min_quad_payload_distance_m"], 2), fmt(row["wall_time_s"], 2)])
-    header = ["run", "status", "|e_x| ss [m]", "|e_y| ss [m]", "|e_z| ss [m]", "RMS e_x [m]",
-              "RMS e_y [m]", "RMS e_z [m]", "peak u1 [N]", "steady u1 [N]", "peak u4 [N m]",
-              "TV u1..u3 [N/s]", "min quad-quad [m]", "min quad-payload [m]", "wall [s]"]
+                     fmt(row["peak_u1"], 1), fmt(row["steady_mean_u1"], 2),
+                     fmt(row["peak_u4"], 2), fmt(tv_max(row), 1),
+                     fmt(row["min_quad_distance_m"], 2),
+                     fmt(row["min_quad_payload_distance_m"], 2), feasibility_text(row),
+                     fmt(row["wall_time_s"], 2)])
+    header = ["run", "verdict", "|mean e_x| [m]", "|mean e_y| [m]", "|mean e_z| [m]",
+              "RMS e_x [m]", "RMS e_y [m]", "RMS e_z [m]", "peak u1 [N]", "mean u1 [N]",
+              "peak u4 [N m]", "TV u1..u3 [N/s]", "min quad-quad [m]", "min quad-payload [m]",
+              "rotor demand", "wall [s]"]
     return Section("Summary of the runs", [
-        toned_table(header, rows, {"status": status_tone}),
-        Paragraph("Worst quad per column; steady = mean over the last 20 s; TV = total "
-                  "variation per second after 20 s (chattering). All columns, the "
-                  "high-frequency shares and cable tensions are in `summary.csv`.")])
+        toned_table(header, rows, {"verdict": verdict_tone_of_run}),
+        Paragraph("Worst quad per column; mean = the signed mean over the last 20 s; TV = "
+                  "total variation per second after 20 s (chattering). A run that does not "
+                  "settle (a limit cycle, growing errors, quads inside the safety distance) "
+                  "has no steady values. Rotor demand: what the commanded inputs ask of the "
+                  "rotors through eq. 2 (negative thrust, a rotor force outside [0, f_max]); "
+                  "with ideal actuators the plant takes them as asked. All columns, the mean "
+                  "|u|, the high-frequency shares and cable tensions are in `summary.csv`.")])
 
 
 def _safety(records: list[RunRecord]) -> list[Section]:

@@ -9,24 +9,45 @@ import math
 from typing import Any
 
 from quadpayload.sim.metrics import INPUTS, headline
+from quadpayload.study.document import BAD
 from quadpayload.study.records import RunRecord, overrides_text
 
 SUMMARY_COLUMNS = [
     "run", "group", "scenario", "overrides", "plant", "controller", "status", "status_message",
-    "status_time_s", "t_end_s", "wall_time_s",
+    "status_time_s", "t_end_s", "wall_time_s", "verdict", "verdict_reason",
     "steady_ex_m", "steady_ey_m", "steady_ez_m", "rms_ex_m", "rms_ey_m", "rms_ez_m",
-    "peak_u1", "peak_u2", "peak_u3", "peak_u4", "steady_u1", "steady_u2", "steady_u3",
-    "steady_u4", "tv_u1_per_s", "tv_u2_per_s", "tv_u3_per_s", "tv_u4_per_s",
+    "peak_u1", "peak_u2", "peak_u3", "peak_u4",
+    "steady_mean_u1", "steady_mean_u2", "steady_mean_u3", "steady_mean_u4",
+    "steady_mean_abs_u1", "steady_mean_abs_u2", "steady_mean_abs_u3", "steady_mean_abs_u4",
+    "tv_u1_per_s", "tv_u2_per_s", "tv_u3_per_s", "tv_u4_per_s",
     "hf_u1_share", "hf_u2_share", "hf_u3_share", "hf_u4_share",
     "min_quad_distance_m", "min_quad_payload_distance_m", "max_tension_n",
+    "actuators", "negative_thrust_share", "min_thrust_n", "rotor_out_of_range_share",
+    "min_rotor_demand_n", "max_rotor_demand_n",
 ]
+# the columns that describe a steady state: empty for a run that does not settle
+STEADY_COLUMNS = ("steady_ex_m", "steady_ey_m", "steady_ez_m",
+                  *(f"steady_mean_u{k}" for k in range(1, 5)),
+                  *(f"steady_mean_abs_u{k}" for k in range(1, 5)))
+FEASIBILITY_COLUMNS = ("actuators", "negative_thrust_share", "min_thrust_n",
+                       "rotor_out_of_range_share", "min_rotor_demand_n", "max_rotor_demand_n")
 SUMMARY_UNITS = {
     "status_time_s": "time of divergence [s]", "t_end_s": "last logged time [s]",
     "wall_time_s": "simulation wall time [s]",
     "steady_e": "worst quad's |mean error| over the last 20 s [m]",
     "rms_e": "worst quad's RMS error over the run [m]",
     "peak_u": "worst quad's peak |u| [N; u4 N m]",
-    "steady_u": "worst quad's mean |u| over the last 20 s [N; u4 N m]",
+    "verdict": "settled, not settled (a limit cycle, growing errors or quads inside the "
+               "safety distance: no steady values), diverged, or short (not judged)",
+    "steady_mean_u": "the signed mean of u over the last 20 s, of the quad where it is "
+                     "largest in magnitude [N; u4 N m]",
+    "steady_mean_abs_u": "worst quad's mean |u| over the last 20 s [N; u4 N m]",
+    "negative_thrust_share": "share of samples in which a quad's commanded u1 < 0",
+    "min_thrust_n": "smallest commanded u1 [N]",
+    "rotor_out_of_range_share": "share of samples in which a rotor force that eq. 2 needs for "
+                                "the commanded inputs is outside [0, f_max]",
+    "min_rotor_demand_n": "smallest rotor force demanded [N]",
+    "max_rotor_demand_n": "largest rotor force demanded [N]",
     "tv_u": "chattering: total variation of u per second after 20 s [N/s; u4 N m/s]",
     "hf_u": "chattering: share of u's variance above 5 Hz after 20 s [-]",
     "min_quad_distance_m": "smallest distance between two quads over the run [m]",
@@ -61,6 +82,7 @@ def summary_row(rec: RunRecord) -> dict[str, Any]:
                else rec.status_time_s,
                t_end_s=rec.t_end_s, wall_time_s=rec.wall_time_s)
     m = rec.metrics
+    row["verdict"], row["verdict_reason"] = run_verdict(rec)
     if rec.has_metrics:
         h = headline(m)
         h.pop("status", None)
@@ -68,7 +90,60 @@ def summary_row(rec: RunRecord) -> dict[str, Any]:
         for name in INPUTS:
             row[f"hf_{name}_share"] = max(q["chattering_hf_share"][name] for q in m["quads"])
         row["max_tension_n"] = m.get("max_tension_n")
+        row.update({k: v for k, v in (m.get("feasibility") or {}).items() if k in row})
+    if row["verdict"] == NOT_SETTLED:
+        row.update(dict.fromkeys(STEADY_COLUMNS))
     return row
+
+
+SETTLED, NOT_SETTLED, SHORT = "settled", "not settled", "short"
+
+
+def run_verdict(rec: RunRecord) -> tuple[str, str]:
+    """(verdict, reason) of a run: ``diverged`` (or its status) with its message, ``settled``,
+    ``not settled`` with the reasons of its metrics' ``settling`` block, or ``short`` (too
+    short for the steady window: not judged)."""
+    if not rec.completed:
+        return rec.status, rec.message
+    settled = (rec.metrics.get("settling") or {}).get("settled")
+    if settled is None:
+        return SHORT, "shorter than the steady window: not judged"
+    if settled:
+        return SETTLED, ""
+    return NOT_SETTLED, "; ".join(rec.metrics["settling"]["reasons"])
+
+
+def verdict_text(verdict: str, reason: str | None) -> str:
+    """A table cell for a run's verdict (:func:`run_verdict`): the word, with its reason where
+    it has one (a diverged run's message names what diverged)."""
+    if not reason or verdict == SHORT:
+        return verdict
+    return reason if reason.startswith(verdict) else f"{verdict}: {reason}"
+
+
+def verdict_tone_of_run(text: str) -> str:
+    """The tone of a verdict cell: none for a settled (or short) run, bad otherwise."""
+    return "" if text in (SETTLED, SHORT) else BAD
+
+
+def feasibility_text(row: dict[str, Any]) -> str:
+    """A table cell for what the controller asked of the rotors: "ok", or the share of samples
+    and the worst value where the thrust is negative or a rotor force leaves [0, f_max]; with
+    ``ideal`` actuators, "(applied as asked)" since the plant takes the inputs regardless."""
+    share, rotor = row.get("negative_thrust_share"), row.get("rotor_out_of_range_share")
+    if share is None or rotor is None:
+        return "n/a"
+    parts = []
+    if share > 0.0:
+        parts.append(f"u1 < 0 in {100 * share:.2g} % (min {row['min_thrust_n']:.3g} N)")
+    if rotor > 0.0:
+        worst = row["min_rotor_demand_n"] if row["min_rotor_demand_n"] < 0.0 \
+            else row["max_rotor_demand_n"]
+        parts.append(f"rotor outside [0, f_max] in {100 * rotor:.2g} % (worst {worst:.3g} N)")
+    if not parts:
+        return "ok"
+    note = " (applied as asked: ideal actuators)" if row.get("actuators") == "ideal" else ""
+    return "; ".join(parts) + note
 
 
 def summary_rows(records: list[RunRecord]) -> list[dict[str, Any]]:
@@ -95,10 +170,11 @@ def summary_csv_text(records: list[RunRecord]) -> str:
 
 
 # (summary column, printed heading, digits; 0: as text)
-PRINT_COLUMNS = [("run", "run", 0), ("status", "status", 0), ("t_end_s", "t_end", 1),
-                 ("steady_ex_m", "|ex|ss", 3), ("steady_ey_m", "|ey|ss", 3),
-                 ("steady_ez_m", "|ez|ss", 3), ("rms_ex_m", "rms ex", 3),
-                 ("rms_ez_m", "rms ez", 3), ("peak_u1", "pk u1", 1), ("steady_u1", "ss u1", 2),
+PRINT_COLUMNS = [("run", "run", 0), ("verdict", "verdict", 0), ("t_end_s", "t_end", 1),
+                 ("steady_ex_m", "|mean ex|", 3), ("steady_ey_m", "|mean ey|", 3),
+                 ("steady_ez_m", "|mean ez|", 3), ("rms_ex_m", "rms ex", 3),
+                 ("rms_ez_m", "rms ez", 3), ("peak_u1", "pk u1", 1),
+                 ("steady_mean_u1", "mean u1", 2),
                  ("peak_u4", "pk u4", 1), ("tv_max", "TV u1-3", 1),
                  ("min_quad_distance_m", "dmin qq", 2),
                  ("min_quad_payload_distance_m", "dmin qp", 2), ("wall_time_s", "wall s", 2)]

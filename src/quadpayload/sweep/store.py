@@ -31,8 +31,8 @@ STATUS_COMPLETED, STATUS_DIVERGED, STATUS_INVALID = "completed", "diverged", "in
 METRIC_COLUMNS = (
     "steady_e_m", "rms_e_m",
     "steady_ex_m", "rms_ex_m", "steady_ey_m", "rms_ey_m", "steady_ez_m", "rms_ez_m",
-    "peak_u1", "steady_u1", "tv_u1_per_s", "peak_u2", "steady_u2", "tv_u2_per_s",
-    "peak_u3", "steady_u3", "tv_u3_per_s", "peak_u4", "steady_u4", "tv_u4_per_s",
+    "peak_u1", "steady_mean_u1", "tv_u1_per_s", "peak_u2", "steady_mean_u2", "tv_u2_per_s",
+    "peak_u3", "steady_mean_u3", "tv_u3_per_s", "peak_u4", "steady_mean_u4", "tv_u4_per_s",
     "min_quad_distance_m", "min_quad_payload_distance_m")
 
 

@@ -10,7 +10,7 @@ import pandas as pd
 
 from quadpayload.sweep.store import STATUS_COMPLETED
 
-SUMMARY_METRICS = ("steady_e_m", "rms_e_m", "peak_u1", "steady_u1", "tv_u1_per_s",
+SUMMARY_METRICS = ("steady_e_m", "rms_e_m", "peak_u1", "steady_mean_u1", "tv_u1_per_s",
                    "peak_u2", "tv_u2_per_s", "peak_u4", "tv_u4_per_s", "min_quad_distance_m",
                    "min_quad_payload_distance_m")
 

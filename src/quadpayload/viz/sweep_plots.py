@@ -35,7 +35,7 @@ METRIC_LABELS = {
     "steady_e_m": "steady position error, worst axis and quad [m]",
     "rms_e_m": "RMS position error, worst axis and quad [m]",
     "peak_u1": "peak thrust u1 [N]",
-    "steady_u1": "steady thrust u1 [N]",
+    "steady_mean_u1": "mean thrust u1, last 20 s [N]",
     "tv_u1_per_s": "chattering of u1: total variation [N/s]",
     "peak_u2": "peak u2 = F4 − F2 [N]",
     "tv_u2_per_s": "chattering of u2: total variation [N/s]",
@@ -47,7 +47,8 @@ METRIC_LABELS = {
 # the short y label of each
 METRIC_AXES = {
     "steady_e_m": "steady |e| [m]", "rms_e_m": "RMS |e| [m]", "peak_u1": "peak u1 [N]",
-    "steady_u1": "steady u1 [N]", "tv_u1_per_s": "TV of u1 [N/s]", "peak_u2": "peak u2 [N]",
+    "steady_mean_u1": "mean u1, last 20 s [N]", "tv_u1_per_s": "TV of u1 [N/s]",
+    "peak_u2": "peak u2 [N]",
     "tv_u2_per_s": "TV of u2 [N/s]", "peak_u4": "peak u4 [N·m]", "tv_u4_per_s": "TV of u4 [N·m/s]",
     "min_quad_distance_m": "distance [m]", "min_quad_payload_distance_m": "distance [m]",
 }
