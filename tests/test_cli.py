@@ -68,7 +68,7 @@ def test_run_writes_result_and_metrics(run_cli, tmp_path):
     for q in metrics["quads"]:
         for key in ("steady_error_m", "rms_error_m"):
             assert set(q[key]) == AXES
-        for key in ("peak_abs_u", "steady_abs_u", "chattering_tv_per_s"):
+        for key in ("peak_abs_u", "steady_mean_u", "steady_mean_abs_u", "chattering_tv_per_s"):
             assert set(q[key]) == INPUTS
     # the summary: name, status, wall time, paths, one row of steady errors per quad
     assert "paper-smc-known" in out and "completed" in out and "wall time" in out

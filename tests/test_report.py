@@ -148,7 +148,7 @@ def test_stored_claims_are_judged_again_by_the_current_rules():
 
 
 _SUMMARY_COLUMN = {"steady_error_m": "steady_e{}_m", "peak_abs_u": "peak_{}",
-                   "steady_abs_u": "steady_{}", "chattering_tv_per_s": "tv_{}_per_s"}
+                   "steady_mean_u": "steady_mean_{}", "chattering_tv_per_s": "tv_{}_per_s"}
 
 
 def test_stored_claims_agree_with_the_stored_summary():

@@ -20,34 +20,58 @@ def test_saved_result_reads_back_as_the_dataset(sid, tmp_path):
     nc, mj = r.save(tmp_path)
     ds = r.to_dataset()
     xr.testing.assert_identical(load_result(nc), ds)
-    # metrics.json: the metrics of the arrays the saved dataset holds
+    # metrics.json: the metrics of the run's full-precision arrays, which the file holds (the
+    # states, references and inputs); the float32 tension gives the largest tension to 1e-7
+    commanded, demand, f_max = r.rotor_demand()
+    assert commanded.tobytes() == ds["u"].values.tobytes()
+    payload = "payload_position" in ds
     of_dataset = compute_metrics(
-        ds["time"].values, ds["position"].values, ds["position_error"].values, ds["u"].values,
-        payload_position=ds["payload_position"].values if "payload_position" in ds else None,
-        payload_position_d=ds["payload_position_d"].values if "payload_position" in ds else None,
-        tension=ds["tension"].values if "tension" in ds else None,
+        ds["time"].values, ds["position"].values,
+        ds["position_d"].values - ds["position"].values, ds["u"].values,
+        payload_position=ds["payload_position"].values if payload else None,
+        payload_position_d=ds["payload_position_d"].values if payload else None,
+        tension=ds["tension"].values.astype(float) if "tension" in ds else None,
+        commanded=ds["u"].values, rotor_demand=demand, f_max=f_max,
+        actuators=r.scenario.actuators.model, safety=4 * r.scenario.quadrotor.arm_length,
         status=ds.attrs["status"], message=ds.attrs["status_message"])
-    assert json.loads(mj.read_text()) == json.loads(json.dumps(of_dataset))
-    assert r.metrics() == of_dataset
+    stored, metrics = json.loads(mj.read_text()), r.metrics()
+    if payload:
+        largest = of_dataset.pop("max_tension_n")
+        assert stored.pop("max_tension_n") == metrics.pop("max_tension_n")
+        assert largest == pytest.approx(r.logged("tension").max(), rel=1e-7)
+    assert stored == json.loads(json.dumps(of_dataset))
+    assert metrics == of_dataset
 
 
-def test_the_logs_are_stored_compressed_without_loss(tmp_path):
-    """Every logged array is zlib-compressed on shuffled bytes, chunked along time, and reads
-    back bit for bit (a float64 stays float64)."""
+def test_the_logs_are_stored_compressed_the_states_without_loss(tmp_path):
+    """Every logged array is zlib-compressed on shuffled bytes and chunked along time; the
+    states, inputs and references read back bit for bit as float64, the diagnostics as float32
+    and say so."""
     import netCDF4
+
+    from quadpayload.sim.results import FULL_PRECISION
 
     r = simulate(load_scenario("cable-nsmc", {"sim.t_final": 0.5}))
     nc_path, _ = r.save(tmp_path)
-    ds = r.to_dataset()
     with netCDF4.Dataset(nc_path) as nc:
         for name in ("position", "u", "tension", "payload_position"):
             var = nc.variables[name]
             assert var.filters()["zlib"] and var.filters()["shuffle"], name
             assert var.chunking()[0] == min(var.shape[0], 4096), name
-            assert var.dtype == np.float64
     back = load_result(nc_path)
-    for name in ds.data_vars:
-        assert back[name].values.tobytes() == ds[name].values.tobytes(), name
+    states = r.quad_states
+    exact = {"position": states[:, :, 0:3], "attitude": states[:, :, 3:6],
+             "velocity": states[:, :, 6:9], "angular_rate": states[:, :, 9:12],
+             "payload_position": r.payload_states[:, 0:3],
+             "payload_velocity": r.payload_states[:, 3:6], "u": r.logged("u")}
+    for name, values in exact.items():
+        assert back[name].dtype == np.float64 and name in FULL_PRECISION, name
+        assert back[name].values.tobytes() == np.ascontiguousarray(values).tobytes(), name
+    for name in ("tension", "s", "f_true", "lyapunov", "theta_hat_norm", "position_error"):
+        assert back[name].dtype == np.float32, name
+        assert "float32" in back[name].attrs["precision"], name
+    logged = r.logged("tension").astype(np.float32)
+    assert back["tension"].values.tobytes() == logged.tobytes()
 
 
 def test_logged_names_the_declared_diagnostics():

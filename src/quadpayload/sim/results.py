@@ -219,8 +219,31 @@ def to_dataset(r: Result):
     return xr.Dataset(data_vars=data, coords=coords, attrs=attrs)
 
 
+# the variables kept in float64: the plant's states, the applied inputs and the references,
+# from which a run's trajectory and its errors are recomputed to the last bit; every other
+# float variable (the errors as logged, the controller's and the parts' diagnostics) is kept in
+# float32, 7 significant digits, which halves the file
+FULL_PRECISION = frozenset({
+    "position", "velocity", "attitude", "angular_rate", "payload_position", "payload_velocity",
+    "rotor_force", "u", "position_d", "velocity_d", "attitude_d", "payload_position_d"})
+DIAGNOSTIC_NOTE = "stored as float32 (a diagnostic; docs/conventions.md)"
+
+
+def _stored(data: dict) -> dict:
+    """``data`` with every float variable outside :data:`FULL_PRECISION` as float32, its
+    ``precision`` attribute saying so."""
+    out = {}
+    for name, (dims, values, attrs) in data.items():
+        values = np.asarray(values)
+        if values.dtype == np.float64 and name not in FULL_PRECISION:
+            values, attrs = values.astype(np.float32), {**attrs, "precision": DIAGNOSTIC_NOTE}
+        out[name] = (dims, values, attrs)
+    return out
+
+
 def dataset_content(r: Result) -> tuple[dict, dict, dict]:
-    """Variables (name -> (dims, values, attrs)), coordinates and metadata of a run."""
+    """Variables (name -> (dims, values, attrs)), coordinates and metadata of a run; the
+    diagnostics in float32 (:data:`FULL_PRECISION`)."""
     from quadpayload.config.scenario import scenario_yaml
 
     n = r.scenario.formation.n
@@ -281,4 +304,4 @@ def dataset_content(r: Result) -> tuple[dict, dict, dict]:
         **({"faults": json.dumps(r.faults)} if s.faults else {}),
         "conventions": "world frame z up; error = desired - actual; SI units; quad 1 leads",
     }
-    return data, coords, attrs
+    return _stored(data), coords, attrs

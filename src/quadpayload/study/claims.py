@@ -162,12 +162,12 @@ THRUST = Claim(
     needs=(CHATTER_KNOWN, KNOWN),
     reads=(worst("peak", CHATTER_KNOWN, "peak_abs_u", "u1"),
            worst("peak_default", KNOWN, "peak_abs_u", "u1"),
-           worst("steady", KNOWN, "steady_abs_u", "u1"),
-           worst("steady_cable", CABLE_KNOWN, "steady_abs_u", "u1")),
+           worst("steady", KNOWN, "steady_mean_u", "u1"),
+           worst("steady_cable", CABLE_KNOWN, "steady_mean_u", "u1")),
     derive=(gain("eta1_big", CHATTER_KNOWN, "eta", 0), gain("eta1", KNOWN, "eta", 0),
             hover_thrusts(KNOWN)),
     ours=("peak {peak:.0f} N with eta1 = {eta1_big:g} (chatter-smc-known), {peak_default:.1f} N "
-          "with eta1 = {eta1:g}; steady {steady:.2f} N on P1",
+          "with eta1 = {eta1:g}; mean over the last 20 s {steady:.2f} N on P1",
           Text(", {steady_cable:.2f} N on P2 (cable-smc-known)", needs=("steady_cable",))),
     parts=(
         Part(near_relative("peak", "peak_u1"),
