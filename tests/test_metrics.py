@@ -186,6 +186,8 @@ def test_metrics_of_a_hand_made_run():
     # u2 = -2: |u| is 2, its signed mean -2, no variation
     assert (q1["peak_abs_u"]["u2"], q1["steady_mean_abs_u"]["u2"]) == (2.0, 2.0)
     assert (q1["steady_mean_u"]["u2"], q1["steady_rms_u"]["u2"]) == (-2.0, 2.0)
+    assert q1["steady_std_u"]["u2"] == 0.0
+    assert q1["steady_std_u"]["u1"] == pytest.approx(AMP / math.sqrt(2), rel=1e-3)
     assert (q1["chattering_tv_per_s"]["u2"], q1["chattering_hf_share"]["u2"]) == (0.0, 0.0)
     # u4 of quad 2 steps 4 -> 1 at 1 s: the peak sees it, the windows after 20 s do not
     assert (q2["peak_abs_u"]["u4"], q2["steady_mean_abs_u"]["u4"]) == (4.0, 1.0)

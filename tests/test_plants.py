@@ -139,8 +139,8 @@ def test_p1_smc_known_settles_at_hover_thrust():
     assert r.time[-1] == pytest.approx(120.0)
     m = r.metrics()
     for q in m["quads"]:
-        # steady u1 = its mean over the last 20 s (errata, metrics); the residual tilt that holds the
-        # formation against drag at 1 m/s costs only ~1e-4 relative
+        # steady u1 = its mean over the last 20 s (errata, metrics); the residual tilt that
+        # holds the formation against drag at 1 m/s costs only ~1e-4 relative
         assert q["steady_mean_u"]["u1"] == pytest.approx(7.84, rel=1e-3)
     ds = r.to_dataset()
     late = ds["time"].values >= 100.0

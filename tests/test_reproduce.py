@@ -43,6 +43,7 @@ VARIABLES = {"position", "velocity", "attitude", "angular_rate", "position_d", "
 CABLE_VARIABLES = {"payload_position", "payload_velocity", "tension", "slack"}
 QUAD_METRICS = {"quad", "steady_error_m", "rms_error_m", "rms_error_after_transient_m",
                 "peak_abs_u", "steady_mean_u", "steady_mean_abs_u", "steady_rms_u",
+                "steady_std_u",
                 "chattering_tv_per_s", "chattering_hf_share", "negative_thrust_share",
                 "min_thrust_n", "rotor_out_of_range_share", "min_rotor_demand_n",
                 "max_rotor_demand_n"}

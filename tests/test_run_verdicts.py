@@ -121,3 +121,31 @@ def test_the_pid_on_the_paper_plant_is_labelled_not_settled():
     assert r.completed
     s = r.metrics()["settling"]
     assert s["settled"] is False and s["oscillation_m"] > 5.0
+
+
+def test_a_claim_about_the_whole_run_is_judged_on_the_whole_run():
+    # the hybrid NSMC keeps the formation after the transient (3.23 m) but its quads pass
+    # within 1.68 m during it: the distance target is over the whole run, so it is not met
+    from quadpayload.study.beyond import NSMC_TILT
+    from quadpayload.study.verdicts import Measurement, judge
+
+    values = {"exy": 0.036, "ez": 0.0007, "exy_paper": 1.67, "after": 3.23, "whole": 1.68,
+              "whole_smooth": 1.15}
+    row = judge(NSMC_TILT, Measurement(values))
+    assert row.verdict == "partly reproduced"
+    assert "within 1.68 m" in row.reason and "3.23 m apart after it" in row.reason
+    assert "over the whole run 1.68 m, after 20 s 3.23 m" in row.ours and "1.15 m" in row.ours
+    assert judge(NSMC_TILT, Measurement({**values, "whole": 3.0})).verdict == "reproduced"
+
+
+def test_super_twisting_is_judged_on_the_input_it_makes():
+    # 27x smoother than sat by total variation, yet u2 swings with a standard deviation of
+    # 19 N over the last 20 s: smoother, not continuous
+    from quadpayload.study.beyond import TWISTING
+    from quadpayload.study.verdicts import Measurement, judge
+
+    values = {"tv_st": 2.7e3, "tv_sat": 7.2e4, "tv_sign": 7.3e4, "std_st": 19.2,
+              "std_sat": 533.0, "e_st": 0.911, "e_sat": 0.916, "e_sign": 0.911}
+    row = judge(TWISTING, Measurement(values))
+    assert row.verdict == "partly reproduced" and "still swing, 19.2 N" in row.reason
+    assert judge(TWISTING, Measurement({**values, "std_st": 0.2})).verdict == "reproduced"

@@ -3,14 +3,14 @@ tensions); :func:`compute_metrics` gives the whole ``metrics.json`` mapping of a
 
 Per quad and axis: steady error (the signed mean of e over the last ``steady_window`` s), RMS
 error over the whole run and after ``transient`` s; per input: peak |u| and, over the last
-window, the signed mean of u, the mean of |u| and the RMS of u (a chattering input's mean |u|
-is far above its mean), chattering as total variation per second after ``transient`` s and as
-the share of the input's variance above ``hf_cutoff`` Hz. Plus two safety figures the paper
-never reports: the smallest distance between two quads (over the whole run and after
-``transient`` s, for the team and for each quad to its nearest neighbour) and between a quad
-and the payload. With a payload, its steady and RMS position errors (the ``payload`` block).
-With rotor-level actuators, per quad: the share of the logged samples at which any rotor is at
-a limit, and the peak rotor force.
+window, the signed mean of u, the mean of |u|, the RMS of u and its standard deviation (how far
+it swings about its mean; a chattering input's mean |u| is far above its mean), chattering as
+total variation per second after ``transient`` s and as the share of the input's variance above
+``hf_cutoff`` Hz. Plus two safety figures the paper never reports: the smallest distance
+between two quads (over the whole run and after ``transient`` s, for the team and for each quad
+to its nearest neighbour) and between a quad and the payload. With a payload, its steady and RMS
+position errors (the ``payload`` block). With rotor-level actuators, per quad: the share of the
+logged samples at which any rotor is at a limit, and the peak rotor force.
 
 Two verdicts on every run: ``feasibility`` (what the commanded inputs ask of the rotors: the
 share of samples with negative thrust or a rotor force outside [0, f_max], whatever the
@@ -117,7 +117,7 @@ def min_distance_to(positions: np.ndarray, point: np.ndarray,
 # quad's entry (None: one number)
 ERROR_METRICS = ("steady_error_m", "rms_error_m", "rms_error_after_transient_m")
 INPUT_METRICS = ("peak_abs_u", "steady_mean_u", "steady_mean_abs_u", "steady_rms_u",
-                 "chattering_tv_per_s", "chattering_hf_share")
+                 "steady_std_u", "chattering_tv_per_s", "chattering_hf_share")
 DISTANCE_METRICS = ("min_quad_distance_m", "min_quad_distance_after_transient_m")
 ROTOR_METRICS = ("rotor_saturation_fraction", "peak_rotor_force_n")
 FEASIBILITY_METRICS = ("negative_thrust_share", "min_thrust_n", "rotor_out_of_range_share",
@@ -167,6 +167,7 @@ def quad_metric_arrays(time: np.ndarray, error: np.ndarray, u: np.ndarray, stead
             out["steady_mean_u"][a:b, k] = held.mean(axis=1)
             out["steady_mean_abs_u"][a:b, k] = np.abs(held).mean(axis=1)
             out["steady_rms_u"][a:b, k] = rms(held)
+            out["steady_std_u"][a:b, k] = held.std(axis=1)
             x_after = x[:, after]    # each row still contiguous
             out["chattering_tv_per_s"][a:b, k] = total_variation_rate(x_after, t_after)
             out["chattering_hf_share"][a:b, k] = high_frequency_share(x_after, dt, hf_cutoff)

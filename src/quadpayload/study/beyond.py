@@ -153,8 +153,8 @@ def _at_least(name: str, key: str):
 NSMC_TILT = Claim(
     id="nsmc-tilt-p2",
     text="hybrid NSMC with tilt from its force estimate carries the payload on P2",
-    paper="steady |e_x|, |e_y| <= 0.08 m, |e_z| <= 0.01 m; quads >= 2.9 m apart after the "
-          "transient (design side 3.46 m)",
+    paper="steady |e_x|, |e_y| <= 0.08 m, |e_z| <= 0.01 m; quads >= 2.9 m apart over the whole "
+          "run (design side 3.46 m)",
     tolerance={"xy": 0.08, "z": 0.01, "distance": 2.9},
     needs=("cable-nsmc-tilt", "cable-nsmc"),
     reads=(worst("exy", "cable-nsmc-tilt", "steady_error_m", "x", "y"),
@@ -164,18 +164,19 @@ NSMC_TILT = Claim(
            _top("whole", "cable-nsmc-tilt", "min_quad_distance_m"),
            _top("whole_smooth", "cable-nsmc-tilt-smooth", "min_quad_distance_m")),
     ours=("worst steady |e_x|, |e_y| {exy:.3f} m, |e_z| {ez:.4f} m (the paper's surfaces: "
-          "{exy_paper:.2f} m); closest approach after 20 s {after:.2f} m, over the whole run "
-          "{whole:.2f} m",
-          Text(" ({whole_smooth:.2f} m with a 5 s smooth start)", needs=("whole_smooth",))),
+          "{exy_paper:.2f} m); closest approach over the whole run {whole:.2f} m, after 20 s "
+          "{after:.2f} m",
+          Text(" ({whole_smooth:.2f} m over the whole run with a 5 s smooth start)",
+               needs=("whole_smooth",))),
     parts=(Part(at_most("exy", "xy"), "x, y within {tol_xy:g} m",
                 "x, y: {exy:.3f} m above {tol_xy:g} m"),
            Part(at_most("ez", "z"), "z within {tol_z:g} m", "z: {ez:.4f} m above {tol_z:g} m"),
-           Part(_at_least("after", "distance"),
-                "the formation keeps its radius after the transient",
-                "quads closer than {tol_distance:g} m after the transient"),
-           Part(None, "during the reaching phase from the paper's scattered start the quads "
-                      "pass close: nothing in the sliding-mode laws keeps them apart, and a "
-                      "smooth start's straight paths from that start cross", counts=False)),
+           Part(_at_least("whole", "distance"),
+                "the quads keep {tol_distance:g} m apart over the whole run",
+                "the quads come within {whole:.2f} m of each other in the transient, though "
+                "they keep {after:.2f} m apart after it: nothing in the sliding-mode laws keeps "
+                "them apart during the reaching phase from the paper's scattered start, and a "
+                "smooth start's straight paths from that start cross"),),
     noted=("cable-nsmc-tilt",),
 )
 
@@ -217,19 +218,26 @@ INTEGRAL = Claim(
 TWISTING = Claim(
     id="super-twisting",
     text="super-twisting is continuous where sign and sat chatter (100 Hz ZOH, eta = eps = 50)",
-    paper="TV of u1..u3 >= 10x below sat's and sign's, steady errors no worse",
-    tolerance={"ratio": 10.0},
+    paper="TV of u1..u3 >= 10x below sat's and sign's; u1..u3 hold still after the transient "
+          "(standard deviation <= 1 N over the last 20 s); steady errors no worse",
+    tolerance={"ratio": 10.0, "std": 1.0},
     needs=(ST, SAT, SIGN),
     reads=(worst("tv_st", ST, "chattering_tv_per_s", "u1", "u2", "u3"),
            worst("tv_sat", SAT, "chattering_tv_per_s", "u1", "u2", "u3"),
            worst("tv_sign", SIGN, "chattering_tv_per_s", "u1", "u2", "u3"),
+           worst("std_st", ST, "steady_std_u", "u1", "u2", "u3"),
+           worst("std_sat", SAT, "steady_std_u", "u1", "u2", "u3"),
            worst("e_st", ST, "steady_error_m", "x", "y", "z"),
            worst("e_sat", SAT, "steady_error_m", "x", "y", "z"),
            worst("e_sign", SIGN, "steady_error_m", "x", "y", "z")),
     ours=("TV of u1..u3: super-twisting {tv_st:.3g} N/s, sat {tv_sat:.3g}, sign {tv_sign:.3g}; "
-          "worst steady |e| {e_st:.3f} / {e_sat:.3f} / {e_sign:.3f} m",),
+          "standard deviation of u1..u3 over the last 20 s {std_st:.3g} N (sat {std_sat:.3g} "
+          "N); worst steady |e| {e_st:.3f} / {e_sat:.3f} / {e_sign:.3f} m",),
     parts=(Part(_twisting_smooth, "at least {tol_ratio:g}x smoother",
                 "less than {tol_ratio:g}x smoother"),
+           Part(lambda f: f["std_st"] <= f.tol["std"], "its inputs hold still",
+                "its inputs still swing, {std_st:.3g} N about their mean, a limit cycle of "
+                "the sampled loop: smoother than sat, not continuous"),
            Part(_twisting_accurate, "steady errors no worse",
                 "steady errors worse than sat's or sign's")),
 )
