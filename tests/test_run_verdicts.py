@@ -149,3 +149,22 @@ def test_super_twisting_is_judged_on_the_input_it_makes():
     row = judge(TWISTING, Measurement(values))
     assert row.verdict == "partly reproduced" and "still swing, 19.2 N" in row.reason
     assert judge(TWISTING, Measurement({**values, "std_st": 0.2})).verdict == "reproduced"
+
+
+def test_the_docs_table_of_runs_is_current_and_labels_the_limit_cycle():
+    # docs/reproduction.md's table is the stored full study's summary.csv (rewrite it with
+    # `python -m quadpayload.study.readme_table RESULTS_DIR --readme docs/reproduction.md`)
+    from pathlib import Path
+
+    from quadpayload.study import render
+    from quadpayload.study.readme_table import RUNS_BLOCK, runs_table
+
+    root = Path(__file__).resolve().parents[1]
+    table = runs_table((root / "tests" / "data" / "reproduce-summary.csv").read_text())
+    page = (root / "docs" / "reproduction.md").read_text(encoding="utf-8")
+    assert render.replace_block(page, RUNS_BLOCK, table) == page
+    pid = next(line for line in table.splitlines() if line.startswith("| paper-pid |"))
+    cells = [c.strip() for c in pid.split(" | ")]
+    assert cells[1].startswith("not settled: limit cycle") and cells[2:5] == ["n/a"] * 3
+    geometric = next(line for line in table.splitlines() if line.startswith("| cable-geometric"))
+    assert "rotor outside [0, f_max]" in geometric and "ideal actuators" in geometric

@@ -53,7 +53,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         argv, "python -m quadpayload.study.field_summary",
         "rewrite the README's field-study leaderboard from a study's overall.csv",
         "the output folder of `quadpayload study field`",
-        lambda folder: {BLOCK: leaderboard_markdown(pd.read_csv(folder / "overall.csv"))})
+        lambda folder: {BLOCK: lambda: leaderboard_markdown(pd.read_csv(folder / "overall.csv"))})
 
 
 if __name__ == "__main__":

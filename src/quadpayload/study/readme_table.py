@@ -5,11 +5,15 @@ study's ``claims.json``, and the comparison of every controller, from its ``comp
 the blocks between ``<!-- claims:start -->`` / ``<!-- claims:end -->`` and
 ``<!-- comparison:start -->`` / ``<!-- comparison:end -->`` of the README from what
 ``quadpayload reproduce`` wrote to RESULTS_DIR, or with ``--check`` exits 1 when one is out of
-date.
+date; with ``--readme docs/reproduction.md``, that page's table of every run
+(``<!-- runs:start -->`` / ``<!-- runs:end -->``, from ``summary.csv``). A file gets the blocks
+whose markers it has.
 """
 
 from __future__ import annotations
 
+import csv
+import io
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -18,11 +22,12 @@ from quadpayload.study.beyond import read_comparison_csv
 from quadpayload.study.claims import judge_stored_claims
 from quadpayload.study.document import Table, claims_table
 from quadpayload.study.render import markdown_blocks, update_blocks_main
-from quadpayload.study.summary import fmt
+from quadpayload.study.summary import feasibility_text, fmt, tv_max, verdict_text
 from quadpayload.study.verdicts import ClaimResult
 
 BLOCK = "claims"
 COMPARISON_BLOCK = "comparison"
+RUNS_BLOCK = "runs"
 README_HEADINGS = {"claim": "paper claim (section 4)", "ours": "ours", "verdict": "verdict"}
 
 
@@ -52,6 +57,33 @@ def readme_comparison_table(csv_text: str) -> str:
     return markdown_blocks([Table(header, rows)])
 
 
+def runs_table(csv_text: str) -> str:
+    """Every run of a study (its ``summary.csv``) as a Markdown table: verdict, steady errors
+    (none for a run that does not settle), peaks, chattering, closest approach and what the
+    inputs ask of the rotors."""
+    rows = []
+    for r in csv.DictReader(io.StringIO(csv_text)):
+        num = {k: (float(v) if v not in ("", None) and k not in TEXT else v or None)
+               for k, v in r.items()}
+        rows.append([r["run"], verdict_text(r["verdict"], r["verdict_reason"]),
+                     *(fmt(num[f"steady_e{a}_m"], 3) for a in "xyz"),
+                     *(fmt(num[f"rms_e{a}_m"], 3) for a in "xyz"),
+                     fmt(num["peak_u1"], 1), fmt(num["steady_mean_u1"], 2),
+                     fmt(num["steady_mean_abs_u1"], 2), fmt(num["peak_u4"], 2),
+                     fmt(tv_max(num), 1), fmt(num["min_quad_distance_m"], 2),
+                     feasibility_text(num)])
+    header = ("run", "verdict", "|mean e_x| [m]", "|mean e_y| [m]",
+              "|mean e_z| [m]", "RMS e_x [m]", "RMS e_y [m]", "RMS e_z [m]",
+              "peak u1 [N]", "mean u1 [N]", "mean |u1| [N]", "peak u4 [N m]",
+              "TV u1..u3 [N/s]", "min quad-quad [m]", "rotor demand")
+    return markdown_blocks([Table(header, rows)])
+
+
+# summary.csv columns that hold text
+TEXT = frozenset({"run", "group", "scenario", "overrides", "plant", "controller", "status",
+                  "status_message", "verdict", "verdict_reason", "actuators"})
+
+
 def readme_comparison_block(results_dir: str | Path) -> str:
     """The README's comparison block for the study in ``results_dir``."""
     return readme_comparison_table(
@@ -63,8 +95,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         argv, "python -m quadpayload.study.readme_table",
         "rewrite the claims and comparison tables of the README from a study's claims.json "
         "and comparison.csv", "the output folder of `quadpayload reproduce`",
-        lambda folder: {BLOCK: readme_block(folder),
-                        COMPARISON_BLOCK: readme_comparison_block(folder)})
+        lambda folder: {BLOCK: lambda: readme_block(folder),
+                        COMPARISON_BLOCK: lambda: readme_comparison_block(folder),
+                        RUNS_BLOCK: lambda: runs_table(
+                            (Path(folder) / "summary.csv").read_text(encoding="utf-8"))})
 
 
 if __name__ == "__main__":

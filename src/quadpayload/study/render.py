@@ -122,10 +122,11 @@ def update_block(path: Path, name: str, content: str, *, check: bool = False) ->
 
 
 def update_blocks_main(argv: Sequence[str] | None, prog: str, description: str, what: str,
-                       blocks: Callable[[Path], dict[str, str]]) -> int:
+                       blocks: Callable[[Path], dict[str, Callable[[], str]]]) -> int:
     """The command line of a generator of README blocks: ``prog FOLDER [--check] [--readme
-    README.md]`` rewrites (or checks) the blocks ``blocks(FOLDER)`` gives, name -> content.
-    Exit codes: 0 current or rewritten, 1 out of date, 2 a missing file or markers."""
+    README.md]`` rewrites (or checks) the blocks ``blocks(FOLDER)`` gives, name -> a function
+    of the content, that the file has markers for. Exit codes: 0 current or rewritten, 1 out of
+    date, 2 a missing file, or a file without any of the markers."""
     import argparse
 
     p = argparse.ArgumentParser(prog=prog, description=description)
@@ -135,9 +136,20 @@ def update_blocks_main(argv: Sequence[str] | None, prog: str, description: str, 
                    help="only check that the blocks are current (exit 1 if not)")
     args = p.parse_args(argv)
     try:
-        content = blocks(args.folder)
+        text = args.readme.read_text(encoding="utf-8")
+    except OSError as exc:
+        print(f"{args.readme}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
+    wanted = {name: make for name, make in blocks(args.folder).items()
+              if markers(name)[0] in text}
+    if not wanted:
+        names = ", ".join(markers(name)[0] for name in blocks(args.folder))
+        print(f"{args.readme}: none of the markers {names}", file=sys.stderr)
+        return 2
+    try:
+        content = {name: make() for name, make in wanted.items()}
     except OSError as exc:
         print(f"{args.folder}: {exc.strerror or exc}", file=sys.stderr)
         return 2
-    return max(update_block(args.readme, name, text, check=args.check)
-               for name, text in content.items())
+    return max(update_block(args.readme, name, block, check=args.check)
+               for name, block in content.items())
