@@ -204,11 +204,14 @@ def test_summary_csv_one_row_per_run(study):
         assert float(r["steady_ex_m"]) == pytest.approx(worst, rel=1e-5)
         assert float(r["min_quad_distance_m"]) == pytest.approx(
             metrics["min_quad_distance_m"], rel=1e-5)
-        for col in ("rms_ez_m", "peak_u1", "steady_u1", "tv_u2_per_s", "hf_u2_share",
-                    "wall_time_s"):
+        for col in ("rms_ez_m", "peak_u1", "steady_mean_u1", "tv_u2_per_s", "hf_u2_share",
+                    "wall_time_s", "negative_thrust_share", "rotor_out_of_range_share"):
             assert r[col] != "", (r["run"], col)
     cable = next(r for r in rows if r["run"] == "cable-nsmc")
     assert float(cable["min_quad_payload_distance_m"]) > 0.0 and cable["max_tension_n"]
+    # the NSMC on P2 asks for a pull (u1 about -6.4 N near 0.5 s) that ideal actuators apply
+    assert float(cable["negative_thrust_share"]) > 0.0 and float(cable["min_thrust_n"]) < -5.0
+    assert cable["actuators"] == "ideal" and cable["verdict"] == "short"
     paper = next(r for r in rows if r["run"] == "paper-nsmc")
     assert paper["min_quad_payload_distance_m"] == ""    # P1 has no payload
 

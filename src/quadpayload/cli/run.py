@@ -72,8 +72,10 @@ def run_summary(name: str, message: str, wall_time_s: float, t_end_s: float,
         when = "fired" if fault["fired"] else "did not fire (the run ended before)"
         lines.append(f"{'faults' if k == 0 else '':<10} {fault['label']}: {when}")
     lines += [f"{'written' if k == 0 else '':<10} {path}" for k, path in enumerate(written)]
+    lines += verdict_lines(metrics)
     quads = metrics.get("quads", [])
-    if quads:
+    settled = (metrics.get("settling") or {}).get("settled")
+    if quads and settled is not False:
         shown = quads if len(quads) <= ALL_QUADS else worst_quads(quads, WORST_QUADS)
         lines.append(f"steady error [m] {'x':>10} {'y':>10} {'z':>10}")
         for q in shown:
@@ -83,6 +85,24 @@ def run_summary(name: str, message: str, wall_time_s: float, t_end_s: float,
             lines.append(f"  ... {len(quads) - len(shown)} more quads, none with a larger "
                          f"|steady error| (metrics.json holds every quad)")
     return "\n".join(lines)
+
+
+def verdict_lines(metrics: dict[str, Any]) -> list[str]:
+    """A completed run's verdict (settled or not, and why; none when too short to judge) and,
+    where the commanded inputs ask the rotors for what they cannot give, how often."""
+    lines = []
+    settling = metrics.get("settling") or {}
+    if settling.get("settled") is True:
+        lines.append("verdict    settled")
+    elif settling.get("settled") is False:
+        lines.append(f"verdict    not settled: {'; '.join(settling['reasons'])} (no steady "
+                     f"values)")
+    f = metrics.get("feasibility")
+    if f and not f["feasible"]:
+        from quadpayload.study.summary import feasibility_text
+
+        lines.append(f"demand     {feasibility_text(f)}")
+    return lines
 
 
 def worst_quads(quads: list[dict[str, Any]], k: int) -> list[dict[str, Any]]:

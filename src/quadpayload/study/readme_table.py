@@ -22,7 +22,7 @@ from quadpayload.study.beyond import read_comparison_csv
 from quadpayload.study.claims import judge_stored_claims
 from quadpayload.study.document import Table, claims_table
 from quadpayload.study.render import markdown_blocks, update_blocks_main
-from quadpayload.study.summary import feasibility_text, fmt, tv_max, verdict_text
+from quadpayload.study.summary import feasibility_text, fmt, percent, tv_max, verdict_text
 from quadpayload.study.verdicts import ClaimResult
 
 BLOCK = "claims"
@@ -46,14 +46,14 @@ def readme_block(results_dir: str | Path) -> str:
 def readme_comparison_table(csv_text: str) -> str:
     """The comparison of every controller (a study's ``comparison.csv``) as a compact Markdown
     table: steady errors, payload error, closest approach, peak thrust, chattering."""
-    rows = [[r["run"], r["plant"], r["controller"], r["status"],
+    rows = [[r["run"], r["plant"], r["controller"], r["verdict"].split(":")[0],
              "/".join(fmt(r[f"steady_e{a}_m"], 3) for a in "xyz"),
              fmt(r["payload_steady_m"], 3), fmt(r["min_quad_distance_m"], 2),
              fmt(r["min_quad_distance_after_transient_m"], 2), fmt(r["peak_u1_n"], 1),
-             fmt(r["tv_u123_per_s"], 3)] for r in read_comparison_csv(csv_text)]
-    header = ("run", "plant", "controller", "status", "steady |e| x/y/z [m]",
-              "payload steady |e| [m]", "min quad-quad [m]", "after 20 s [m]",
-              "peak u1 [N]", "TV u1..u3 [N/s]")
+             fmt(r["tv_u123_per_s"], 3), _demand(r)] for r in read_comparison_csv(csv_text)]
+    header = ("run", "plant", "controller", "verdict", "|mean e| x/y/z [m]",
+              "payload |mean e| [m]", "min quad-quad [m]", "after 20 s [m]",
+              "peak u1 [N]", "TV u1..u3 [N/s]", "rotor demand outside [0, f_max]")
     return markdown_blocks([Table(header, rows)])
 
 
@@ -82,6 +82,13 @@ def runs_table(csv_text: str) -> str:
 # summary.csv columns that hold text
 TEXT = frozenset({"run", "group", "scenario", "overrides", "plant", "controller", "status",
                   "status_message", "verdict", "verdict_reason", "actuators"})
+
+
+def _demand(row) -> str:
+    """The share of samples in which the commanded inputs ask a rotor for a force outside
+    [0, f_max] ("0 %": never)."""
+    share = row.get("rotor_out_of_range_share")
+    return "n/a" if share is None else f"{percent(share)} %"
 
 
 def readme_comparison_block(results_dir: str | Path) -> str:
