@@ -74,7 +74,7 @@ VIEWER = "view.html"
 # the report's animation: the first seconds, where the formation forms, small and slow-paced
 REPORT_ANIMATION: dict[str, Any] = {"start": 0.0, "end": 12.0, "speed": 2.0, "fps": 8.0,
                                     "width": 640}
-VIEWER_FRAMES = 120
+VIEWER_FRAMES = 300   # dense in the transient (viz.scene.adaptive_frame_indices)
 
 
 def _views(ds, out: Path, spec: RunSpec) -> tuple[list[str], list[str]]:

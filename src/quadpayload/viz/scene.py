@@ -15,6 +15,9 @@ from dataclasses import dataclass
 import numpy as np
 
 LEADER = 0   # quad 1 leads (the result's ``conventions`` attribute)
+FINEST_STEP = 0.05   # s, the densest frames of an adaptive schedule (20 per simulated second)
+SPARSEST_STEP = 2.0  # s, the sparsest, where nothing moves
+SMOOTHING_S = 0.25   # s, the moving average that keeps chatter from counting as motion
 
 
 @dataclass(frozen=True)
@@ -50,6 +53,11 @@ class Scene:
     @property
     def n(self) -> int:
         return self.quads.shape[1]
+
+    @property
+    def ground(self) -> np.ndarray:
+        """(T,) m, the height of the ground (world z = 0) in the leader's frame."""
+        return -self.origin[:, 2]
 
 
 def _values(ds, name: str) -> np.ndarray | None:
@@ -105,6 +113,73 @@ def frame_indices(time: np.ndarray, *, start: float = 0.0, end: float | None = N
     before = np.clip(idx - 1, 0, time.size - 1)
     nearer = np.abs(time[before] - wanted) <= np.abs(time[idx] - wanted)
     return np.unique(np.where(nearer, before, idx))
+
+
+def _averaged(values: np.ndarray, at: np.ndarray, half: int) -> np.ndarray:
+    """``values`` (T, ...) averaged over the samples ``at - half .. at + half`` (clipped to the
+    run; NaN counts as 0, which a diverged run's last samples are the only place to have)."""
+    total = np.cumsum(np.nan_to_num(np.concatenate([np.zeros_like(values[:1]), values])),
+                      axis=0)
+    lo = np.clip(at - half, 0, values.shape[0] - 1)
+    hi = np.clip(at + half + 1, 1, values.shape[0])
+    count = (hi - lo).reshape((-1,) + (1,) * (values.ndim - 1))
+    return (total[hi] - total[lo]) / count
+
+
+def scene_change(scene: Scene, at: np.ndarray) -> np.ndarray:
+    """(len(at) - 1,) how much the scene changes between the samples ``at``: the largest
+    displacement of a quad or the payload in the leader's frame (m) plus, on the cable plant,
+    the largest change of a cable's tension in hover tensions, both after a moving average
+    over :data:`SMOOTHING_S` (chatter at the control rate is not motion a reader follows)."""
+    s = scene
+    bodies = s.quads if s.payload is None else np.concatenate([s.quads, s.payload[:, None]], 1)
+    dt = float(np.median(np.diff(s.time))) if s.time.size > 1 else 1.0
+    half = max(0, int(round(SMOOTHING_S / dt / 2)))
+    change = np.linalg.norm(np.diff(_averaged(bodies, at, half), axis=0), axis=-1).max(axis=1)
+    if s.tension is not None and s.static_tension:
+        tension = _averaged(s.tension / s.static_tension, at, half)
+        change = change + np.abs(np.diff(tension, axis=0)).max(axis=1)
+    return np.where(np.isfinite(change), change, 0.0)
+
+
+def adaptive_frame_indices(scene: Scene, max_frames: int) -> np.ndarray:
+    """At most ``max_frames`` logged samples to show, dense where the scene changes fast (the
+    transient, the slack of the cables) and sparse where it rests.
+
+    The candidates are instants :data:`FINEST_STEP` apart (closer on a run short enough for
+    the budget). Each step between two costs ``weight * change + dt / sparsest``
+    (:func:`scene_change`; ``sparsest`` is :data:`SPARSEST_STEP`, or longer where half the
+    budget would not cover the run at that step) and a frame is kept each time the cumulative
+    cost passes a whole number: the frames are at least a frame per ``sparsest`` seconds and
+    as dense as the budget allows where things move. ``weight`` is the largest that keeps
+    the count within ``max_frames`` (bisection). The first and the last sample are frames.
+    """
+    time = scene.time
+    if time.size <= 2 or max_frames <= 2:
+        return np.unique([0, time.size - 1])[:max(max_frames, 1)]
+    duration = float(time[-1] - time[0])
+    logged = float(np.median(np.diff(time)))
+    grid_step = max(logged, min(FINEST_STEP, duration / (max_frames - 1)))
+    grid = frame_indices(time, start=float(time[0]), step=grid_step)
+    grid = np.unique(np.append(grid, time.size - 1))
+    if grid.size <= max_frames:
+        return grid
+    change = scene_change(scene, grid)
+    rest = np.diff(time[grid]) / max(SPARSEST_STEP, 2.0 * duration / max_frames)
+
+    def frames(weight: float) -> np.ndarray:
+        whole = np.floor(np.concatenate([[0.0], np.cumsum(weight * change + rest)]))
+        keep = np.concatenate([[True], whole[1:] != whole[:-1]])
+        keep[-1] = True
+        return grid[keep]
+
+    low, high = 0.0, 1.0
+    while frames(high).size <= max_frames and high < 1e12:
+        low, high = high, 2.0 * high
+    for _ in range(50):
+        mid = 0.5 * (low + high)
+        low, high = (mid, high) if frames(mid).size <= max_frames else (low, mid)
+    return frames(low)
 
 
 def min_quad_distance(quads: np.ndarray) -> np.ndarray:
