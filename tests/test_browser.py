@@ -1,13 +1,17 @@
 """The report and a run's viewer as a reader sees them: headless Chromium (``tests/browser.py``,
 over the DevTools protocol) opens ``report.html`` and ``cable-nsmc/view.html`` of a short
-study; every image has loaded, the pages log no console error and throw nothing, and dragging
-the viewer's slider changes the scene (the quads' positions and the pixels of the 3D view).
+study; every image has loaded, the pages log no console error and throw nothing; the viewer
+draws the ground, the design polygon and the cable-tension panel beside the error and thrust
+panels, with a frame at least every 0.1 s of the run's transient; and dragging the viewer's
+slider changes the scene (the quads' positions and the pixels of the 3D view).
 
 Skipped, with the reason, only where no Chromium is installed (``.ci/run`` installs Debian's
 ``chromium``) or the DevTools client ``websocket-client`` (the ``test`` extra) is missing.
 """
 
 from __future__ import annotations
+
+import itertools
 
 import pytest
 from browser import Browser, find_browser
@@ -61,6 +65,27 @@ def _box(page, selector: str) -> dict:
     return page.evaluate(f"(() => {{ const r = document.querySelector('{selector}')"
                          f".getBoundingClientRect(); return {{x: r.x, y: r.y, "
                          f"width: r.width, height: r.height}}; }})()")
+
+
+def test_viewer_draws_the_ground_the_design_and_the_tensions(study, page):
+    page.open((study / RUN / "view.html").as_uri())
+    page.wait_until(f"{SCENE} && {SCENE}._fullLayout && "
+                    f"{SCENE}.querySelector('.gl-container canvas') !== null")
+    drawn = page.evaluate(f"{SCENE}._fullData.filter(t => t.visible === true)"
+                          f".map(t => [t.name, t.type])")
+    assert ["ground", "mesh3d"] in drawn and ["design polygon", "scatter3d"] in drawn
+    # three time-series panels, the last the cable tensions, each with its cursor
+    panels = page.evaluate(f"Array.from({SCENE}.querySelectorAll('.cartesianlayer .subplot'))"
+                           f".map(g => g.getAttribute('class'))")
+    assert sorted(panels) == ["subplot x2y2", "subplot x3y3", "subplot xy"]
+    headings = page.evaluate(f"Array.from({SCENE}.querySelectorAll('.annotation-text'))"
+                             f".map(a => a.textContent)")
+    assert any(h.startswith("cable tension per quad") for h in headings), headings
+    assert page.evaluate(f"{SCENE}._fullData.filter(t => t.name === 'now').length") == 3
+    labels = page.evaluate(f"{SCENE}._fullLayout.sliders[0].steps.map(s => s.label)")
+    gaps = [float(b) - float(a) for a, b in itertools.pairwise(labels)]
+    assert labels[0] == "0.00" and max(gaps) <= 0.1 + 1e-9
+    assert page.errors() == []
 
 
 @pytest.mark.slow   # drives the viewer's time slider in the browser, frame by frame
