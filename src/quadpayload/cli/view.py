@@ -14,16 +14,18 @@ def add_view(commands) -> None:
     p = commands.add_parser(
         "view", help="an interactive 3D viewer of one run (one self-contained HTML page)",
         description="Write an interactive 3D viewer of one run: the scene in the frame that "
-                    "follows the leader (quads and paths, desired positions, payload, cables "
-                    "coloured by tension), a time slider with a play button, and the position "
-                    "errors and thrusts with a cursor linked to the slider. One HTML file with "
+                    "follows the leader (ground, design polygon, quads and paths, desired "
+                    "positions, payload, cables coloured by tension), a time slider with a play "
+                    "button, and the position errors, thrusts and cable tensions with a cursor "
+                    "linked to the slider. One HTML file with "
                     "plotly.js inside: it opens in a browser with no network.")
     p.add_argument("run", metavar="RUN_DIR", type=Path,
                    help="a run folder (of 'run' or 'reproduce') or its result.nc")
     p.add_argument("--out", required=True, metavar="FILE", type=out_file(".html", ".htm"),
                    help="the page, e.g. view.html")
     p.add_argument("--frames", type=positive_int, default=None, metavar="N",
-                   help="at most N instants on the slider (default: 240)")
+                   help="at most N instants on the slider, dense in the transient "
+                        "(default: 300)")
     p.set_defaults(func=cmd_view)
 
 
