@@ -359,7 +359,8 @@ def test_p2_cables_slack_on_the_ground_then_taut():
     r = simulate(load_scenario("cable-smc-known", {"sim.t_final": 3.0}))
     assert r.completed, r.message
     ds = r.to_dataset()
-    tension = ds["tension"].values
+    tension = r.logged("tension")          # full precision (the dataset keeps it in float32)
+    np.testing.assert_array_equal(ds["tension"].values, tension.astype(np.float32))
     np.testing.assert_array_equal(tension[0], 0.0)
     np.testing.assert_array_equal(ds["slack"].values[0], 1)
     # the slack flag is exactly "no tension", at every sample
