@@ -22,7 +22,7 @@ import numpy as np
 
 from quadpayload.sim.store import atomic_write
 from quadpayload.viz.scene import Scene, frame_indices, min_quad_distance, run_scene, view_box
-from quadpayload.viz.style import QUAD_COLORS, STYLE, new_figure
+from quadpayload.viz.style import PAYLOAD_COLOR, QUAD_COLORS, STYLE, new_figure
 
 FORMATS = (".mp4", ".gif")
 TRAIL_S = 3.0           # seconds of path drawn behind each quad
@@ -32,7 +32,6 @@ FIGURE_SIZE = (9.6, 5.4)   # inches, 16:9
 ANIMATION_STYLE = {"font.size": 10, "axes.labelsize": 9.5, "xtick.labelsize": 9,
                    "ytick.labelsize": 9}
 CONTROLLER_NAMES = {"nsmc": "NSMC", "smc_known": "SMC known", "smc_unknown": "SMC unknown"}
-PAYLOAD_COLOR = "#333333"
 
 
 @dataclass(frozen=True)

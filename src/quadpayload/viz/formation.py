@@ -26,6 +26,8 @@ from quadpayload.viz.presentation import (
 )
 from quadpayload.viz.style import (
     AXIS_LABELS,
+    DESIGN_COLOR,
+    PAYLOAD_COLOR,
     QUAD_COLORS,
     SAFETY_COLOR,
     TIME_LABEL,
@@ -44,7 +46,6 @@ from quadpayload.viz.timeaxes import (
 )
 
 SAFETY_SPANS = 4.0   # the safety distance in arm lengths (see the module docstring)
-DESIGN_COLOR = "#555555"
 SNAPSHOT_APART = 0.3   # m: snapshots closer than this to a kept one are left out
 
 
@@ -120,7 +121,7 @@ def _top_down(ax, ds: xr.Dataset, closest: float, transient: float) -> None:
             for i in range(n):
                 ax.plot([pay[j, 0], rel[j, i, 0]], [pay[j, 1], rel[j, i, 1]], color="#777777",
                         lw=0.8, alpha=alpha, ls=":" if slack[j, i] else "-")
-            ax.scatter(*pay[j], marker="s", color="k", s=18, alpha=alpha, zorder=4)
+            ax.scatter(*pay[j], marker="s", color=PAYLOAD_COLOR, s=18, alpha=alpha, zorder=4)
         for i in range(n):
             ax.scatter(*rel[j, i], color=QUAD_COLORS[i % len(QUAD_COLORS)], s=22, alpha=alpha,
                        zorder=5, edgecolors="white", linewidths=0.4)
@@ -129,7 +130,7 @@ def _top_down(ax, ds: xr.Dataset, closest: float, transient: float) -> None:
                     fontsize=7, color="#222222")
     if has_payload:
         ax.plot([], [], color="#777777", lw=0.8, label="cables (dotted: slack)")
-        ax.scatter([], [], marker="s", color="k", s=18, label="payload")
+        ax.scatter([], [], marker="s", color=PAYLOAD_COLOR, s=18, label="payload")
     ax.plot([], [], color="k", lw=0.7, label="formation at the instants (later: darker)")
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x - x_d,leader [m]")
@@ -262,7 +263,7 @@ def payload_errors(ds: xr.Dataset) -> Figure:
     fig, axes, windows = window_figure(ds, 3, row_height=1.6)
     t = ds["time"].values
     err = ds["payload_position_d"].values - ds["payload_position"].values
-    style = [{"color": "k", "ls": "-"}]
+    style = [{"color": PAYLOAD_COLOR, "ls": "-"}]
     for k in range(3):
         row = axes[k]
         plot_columns(row, windows, t, err[:, k], ["payload"], styles=style)

@@ -17,6 +17,7 @@ import xarray as xr
 
 from quadpayload.config.scenario import scenario_from_yaml
 from quadpayload.config.schema import Scenario
+from quadpayload.viz.style import CONTROLLER_COLORS
 
 
 @dataclass(frozen=True)
@@ -45,7 +46,8 @@ class PaperMark:
 class ControllerLook:
     """Presentation data of one controller kind.
 
-    color : the run's colour where several runs share an axis (None: one of the spare colours)
+    color : the controller's colour wherever runs share an axis (``style.CONTROLLER_COLORS``;
+        None: one of the spare colours)
     model : what the controller's model of the lumped dynamics is (legend of the lumped figure)
     paper_figures : figure name (a key of ``run_figures.RUN_FIGURES``) -> the paper's figure
         numbers, "7-9" for one figure per panel or "31" for one figure
@@ -67,7 +69,7 @@ class ControllerLook:
 PAPER_GAINS = "paper-magnitudes"
 CONTROLLER_LOOKS: dict[str, ControllerLook] = {
     "smc_known": ControllerLook(
-        "#444444", "known model (the truth)",
+        CONTROLLER_COLORS["smc_known"], "known model (the truth)",
         {"position_error": "7-9", "inputs": "10-13"},
         paper_marks=(
             PaperMark("position_error", 0, 0.84, 1.0, "paper: steady x error 0.84-1 m"),
@@ -78,18 +80,20 @@ CONTROLLER_LOOKS: dict[str, ControllerLook] = {
             PaperMark("inputs", 3, 55.0, 55.0, "paper: u4 ≈ 55 N·m at the start", "peak",
                       PAPER_GAINS))),
     "smc_unknown": ControllerLook(
-        "#E69F00", "nominal model",
+        CONTROLLER_COLORS["smc_unknown"], "nominal model",
         {"position_error": "14-16", "inputs": "17-20"},
         paper_marks=(
             PaperMark("inputs", 3, 110.0, 110.0, "paper: u4 ≈ 110 N·m at the start", "peak",
                       PAPER_GAINS),)),
     "nsmc": ControllerLook(
-        "#0072B2", "network estimate",
+        CONTROLLER_COLORS["nsmc"], "network estimate",
         {"position_error": "21-23", "inputs": "27-30", "attitude_error": "24-26",
          "trajectory": "31", "weights": "32"},
         learns_weights=True,
         paper_marks=(PaperMark("inputs", 0, 40.0, 40.0, "paper: u1 < 40 N", "peak"),)),
-    "none": ControllerLook("#999999", "controller's model"),
+    "geometric": ControllerLook(CONTROLLER_COLORS["geometric"], "payload model"),
+    "pid": ControllerLook(CONTROLLER_COLORS["pid"], "no model"),
+    "none": ControllerLook(CONTROLLER_COLORS["none"], "controller's model"),
 }
 # a kind without an entry (a controller added by a plug-in)
 DEFAULT_LOOK = ControllerLook(None, "controller's model")

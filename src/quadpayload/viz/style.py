@@ -60,17 +60,36 @@ STYLE = {
     "svg.fonttype": "none",  # text stays text in the SVG (searchable, small)
 }
 
-# palettes (Okabe & Ito, "Color universal design", 2008): one colour per quad and per network
-# output, spare colours for runs whose controller has none
+# One palette per role, each colour meaning one thing in every figure, the animation and the
+# viewer. Quads: Okabe and Ito's colour-blind safe hues ("Color universal design", 2008).
+# Controllers: dark tones from Paul Tol's "muted" scheme and greys, none of them a quad colour,
+# so the same colour never names a quad in one figure and a controller in the next. Network
+# outputs Θk: stops of the sequential "plasma" map (ordered like k, unlike either of the others).
 OKABE_ITO = ("#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9", "#000000",
              "#F0E442")
-QUAD_COLORS = OKABE_ITO
-OUTPUT_COLORS = OKABE_ITO[:6]
-EXTRA_COLORS = ("#CC79A7", "#009E73", "#56B4E9", "#000000")
-# one line style per quad (with its colour in a run's figures, alone in comparisons)
-QUAD_STYLES = ("-", "--", ":", "-.", (0, (5, 1, 1, 1)), (0, (1, 2)))
+QUAD_COLORS = OKABE_ITO[:6]
+CONTROLLER_COLORS = {
+    "nsmc": "#882255",         # wine
+    "smc_known": "#444444",    # dark grey
+    "smc_unknown": "#999933",  # olive
+    "geometric": "#332288",    # indigo
+    "pid": "#117733",          # dark green
+    "none": "#999999",         # grey
+}
+# controllers without an entry (plug-ins) and repeats of a kind in one overlay
+EXTRA_COLORS = ("#AA4499", "#44AA99", "#661100", "#6699CC")
+OUTPUT_COLORS = ("#0d0887", "#5302a3", "#8b0aa5", "#ba3388", "#dc5d67", "#f58b47")
+PAYLOAD_COLOR = "#333333"
+DESIGN_COLOR = "#555555"    # the design formation, its distances, the static tension
 SAFETY_COLOR = "#b00000"
 PAPER_COLOR = "#7a5c00"     # the paper's reported values (bands and lines)
+# one line style per quad (with its colour in a run's figures, alone in comparisons)
+QUAD_STYLES = ("-", "--", ":", "-.", (0, (5, 1, 1, 1)), (0, (1, 2)))
+
+
+def controller_color(kind: str) -> str | None:
+    """The colour of controller ``kind`` in every comparison (None for a kind without one)."""
+    return CONTROLLER_COLORS.get(kind)
 
 
 def quad_style(i: int) -> dict:
