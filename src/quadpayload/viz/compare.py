@@ -28,6 +28,7 @@ from quadpayload.viz.style import (
     styled,
 )
 from quadpayload.viz.timeaxes import (
+    held,
     plot_columns,
     unzoomed_titles,
     window_figure,
@@ -92,7 +93,7 @@ def comparison_figure(datasets: dict[str, xr.Dataset], name: str, *, title: str 
         styles = [{"color": color, "ls": QUAD_STYLES[i % len(QUAD_STYLES)]} for i in range(n)]
         for r in range(rows):
             plot_columns(axes[r], windows, t, arr[:, :, r], None, styles=styles, lw=0.9,
-                         alpha=0.85)
+                         alpha=0.85, steps=held(ds, var))
             if diverged(ds):
                 ts = float(ds.attrs.get("status_time_s", np.nan))
                 if np.isfinite(ts):

@@ -52,6 +52,7 @@ from quadpayload.viz.style import (
 from quadpayload.viz.timeaxes import (
     PAPER_HANDLE,
     draw_paper_marks,
+    held,
     mark_end,
     plot_columns,
     window_figure,
@@ -98,9 +99,10 @@ def inputs(ds: xr.Dataset) -> Figure:
     t, names = _time(ds), quad_names(ds)
     u = ds["u"].values
     refs = panel_refs(ds, "inputs", 4)
+    steps = held(ds, "u")
     for k in range(4):
         row = axes[k]
-        plot_columns(row, windows, t, u[:, :, k], names)
+        plot_columns(row, windows, t, u[:, :, k], names, steps=steps)
         zoom_columns(row, windows, t, u[:, :, k])
         panel_label(row[0], refs[k])
         row[0].set_ylabel(INPUT_LABELS[k])

@@ -51,6 +51,16 @@ def sampled_control(ds: xr.Dataset) -> bool:
     return s is not None and s.sim.control == "sampled"
 
 
+# logged variables that a sampled controller holds between its instants: the inputs (the
+# engine logs the held value at each sample, so the value at t holds until the next sample)
+HELD_VARIABLES = ("u",)
+
+
+def held(ds: xr.Dataset, var: str) -> bool:
+    """True when ``var`` of this run is a zero-order-hold signal, drawn as a staircase."""
+    return var in HELD_VARIABLES and sampled_control(ds)
+
+
 def transient_end(ds: xr.Dataset) -> float:
     """The end of the transient panel: the smallest of :data:`TRANSIENT_CHOICES` that holds
     1.2 times the time after which every position error stays within :data:`SETTLED` of its
@@ -121,10 +131,16 @@ def _span(t: np.ndarray, start: float, end: float) -> slice:
 
 
 def plot_columns(axes_row, windows, t: np.ndarray, values: np.ndarray, labels=None, *,
-                 styles=None, **kw) -> None:
+                 styles=None, steps: bool = False, **kw) -> None:
     """``values`` (T, k) in every column of a row, one line per series (quad colours and line
-    styles unless ``styles`` gives a dict per series); ``labels`` go on the first column."""
+    styles unless ``styles`` gives a dict per series); ``labels`` go on the first column.
+
+    ``steps``: a zero-order-hold signal, drawn as a staircase (each sample holds until the
+    next); decimation keeps a subset of the samples, so what is drawn stays a staircase.
+    """
     values = values[:, None] if values.ndim == 1 else values
+    if steps:
+        kw = {"drawstyle": "steps-post", **kw}
     for col, (ax, w) in enumerate(zip(axes_row, windows, strict=True)):
         sl = _span(t, w.start, w.end)
         tt, vv = decimate(t[sl], values[sl], COLUMN_POINTS)
