@@ -228,7 +228,7 @@ def cable_figure(ds: xr.Dataset) -> Figure:
         static = s.payload.mass * s.quadrotor.gravity / (s.formation.n * np.cos(s.formation.alpha))
         alpha_d = float(np.degrees(s.formation.alpha))
     plot_columns(axes[0], windows, t, tension, names)
-    zoom_columns(axes[0], windows, t, tension, include=(0.0,) if static is None else (0.0, static))
+    zoom_columns(axes[0], windows, t, tension, include=() if static is None else (static,))
     extra = []
     if static is not None:
         for ax in axes[0]:
@@ -240,8 +240,7 @@ def cable_figure(ds: xr.Dataset) -> Figure:
     if "payload_position" in ds:
         angle = cable_angles(ds["position"].values, ds["payload_position"].values)
         plot_columns(axes[1], windows, t, angle, names)
-        zoom_columns(axes[1], windows, t, angle,
-                     include=(0.0,) if alpha_d is None else (0.0, alpha_d))
+        zoom_columns(axes[1], windows, t, angle, include=() if alpha_d is None else (alpha_d,))
         if alpha_d is not None:
             for ax in axes[1]:
                 ax.axhline(alpha_d, color=DESIGN_COLOR, lw=1.0, ls="--")

@@ -32,15 +32,18 @@ from quadpayload.viz.presentation import (
     quad_names,
     run_label,
 )
+from quadpayload.viz.scene import run_scene
 from quadpayload.viz.style import (
     ANGLE_LABELS,
     AXIS_LABELS,
     FORMATS,
     INPUT_LABELS,
     OUTPUT_COLORS,
+    PAYLOAD_COLOR,
     decimate,
     finish,
     header,
+    log_axis,
     new_figure,
     panel_figure,
     panel_label,
@@ -143,75 +146,106 @@ def attitude_errors(ds: xr.Dataset) -> Figure:
 
 @styled
 def trajectories_3d(ds: xr.Dataset, *, n_cables: int = 7) -> Figure:
-    """3D paths of the quads (solid) and their references (dotted); on the cable plant the
-    payload and the cables at a few instants (paper Fig. 31)."""
-    fig = new_figure((7.2, 6.4))
+    """3D paths of the quads and of the payload in the frame that follows the leader
+    (``viz.scene``: the leader's desired position is the origin, the axes stay parallel to the
+    world's), the desired positions, and on the cable plant the cables at a few instants (cf.
+    paper Fig. 31, drawn there in the world frame, where the formation is a dot on a path of a
+    hundred metres)."""
+    fig = new_figure((7.2, 6.0))
     ax = fig.add_subplot(projection="3d")
-    fig.subplots_adjust(left=0.02, right=0.95, bottom=0.07)
-    t = _time(ds)
-    idx = stride(t)
-    pos = ds["position"].values[idx]
-    pos_d = ds["position_d"].values[idx]
-    names = quad_names(ds)
-    for i, name in enumerate(names):
-        c = quad_style(i)["color"]
-        ax.plot(pos[:, i, 0], pos[:, i, 1], pos[:, i, 2], lw=1.1, label=name, **quad_style(i))
-        ax.plot(pos_d[:, i, 0], pos_d[:, i, 1], pos_d[:, i, 2], color=c, lw=0.7, ls=":")
-        ax.scatter(*pos[0, i], color=c, marker="o", s=14)
-        ax.scatter(*pos[-1, i], color=c, marker="^", s=18)
-    pay_d = ds["payload_position_d"].values[idx]
-    ax.plot(pay_d[:, 0], pay_d[:, 1], pay_d[:, 2], color="k", lw=0.7, ls="--",
-            label="payload, desired")
-    has_payload = "payload_position" in ds
-    if has_payload:
-        pay = ds["payload_position"].values[idx]
-        ax.plot(pay[:, 0], pay[:, 1], pay[:, 2], color="k", lw=1.3, label="payload")
-        ax.scatter(*pay[-1], color="k", marker="s", s=16)
+    fig.subplots_adjust(left=0.02, right=0.92, bottom=0.07)
+    scene = run_scene(ds)
+    idx = stride(scene.time)
+    quads, desired = scene.quads[idx], scene.desired[idx]
+    for i, name in enumerate(quad_names(ds)):
+        style = quad_style(i)
+        ax.plot(quads[:, i, 0], quads[:, i, 1], quads[:, i, 2], lw=1.1, label=name, **style)
+        ax.scatter(*quads[0, i], color=style["color"], marker="o", s=14)
+        ax.scatter(*quads[-1, i], color=style["color"], marker="^", s=18)
+        ax.scatter(*np.median(desired[:, i], axis=0), color=style["color"], marker="+", s=40)
+    ax.plot([], [], color="#333333", lw=0, marker="+", label="desired (the design formation)")
+    pts = [quads.reshape(-1, 3), desired.reshape(-1, 3)]
+    if scene.payload_d is not None:
+        pay_d = scene.payload_d[idx]
+        ax.scatter(*np.median(pay_d, axis=0), color=PAYLOAD_COLOR, marker="x", s=30,
+                   label="payload, desired")
+        pts.append(pay_d)
+    if scene.payload is not None:
+        pay = scene.payload[idx]
+        ax.plot(pay[:, 0], pay[:, 1], pay[:, 2], color=PAYLOAD_COLOR, lw=1.3, label="payload")
+        ax.scatter(*pay[-1], color=PAYLOAD_COLOR, marker="s", s=16)
         snaps = np.unique(np.linspace(0, idx.size - 1, n_cables).astype(int))
         for j in snaps:
-            for i in range(pos.shape[1]):
-                ax.plot([pos[j, i, 0], pay[j, 0]], [pos[j, i, 1], pay[j, 1]],
-                        [pos[j, i, 2], pay[j, 2]], color="#777777", lw=0.6, alpha=0.8)
+            for i in range(quads.shape[1]):
+                ax.plot([quads[j, i, 0], pay[j, 0]], [quads[j, i, 1], pay[j, 1]],
+                        [quads[j, i, 2], pay[j, 2]], color="#777777", lw=0.6, alpha=0.8)
         ax.plot([], [], color="#777777", lw=0.6, label="cables (snapshots)")
-    ax.plot([], [], color="k", lw=0.7, ls=":", label="references (dotted)")
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    ax.set_zlabel("z [m]")
-    allp = [pos.reshape(-1, 3), pos_d.reshape(-1, 3)]
-    if has_payload:
-        allp.append(pay)
-    pts = np.vstack(allp)
-    pts = pts[np.isfinite(pts).all(1)]
-    if pts.size:
-        span = np.maximum(pts.max(0) - pts.min(0), 1.0)
-        ax.set_box_aspect((span[0], span[1], max(span[2], 0.4 * max(span[0], span[1]))))
-    note = "" if has_payload else " (P1 has no payload state: the desired payload is shown)"
-    header(fig, f"{run_label(ds)}: 3D trajectories{paper_ref(ds, 'trajectory')}",
-           describe(ds) + note + "; o start, ^ end; the formation view shows its shape",
-           diverged=diverged(ds), handles=ax.get_legend_handles_labels()[0],
+        pts.append(pay)
+    ax.set_xlabel("x - x_d,leader [m]")
+    ax.set_ylabel("y - y_d,leader [m]")
+    ax.set_zlabel("z - z_d,leader [m]")
+    flat = np.vstack(pts)
+    flat = flat[np.isfinite(flat).all(1)]
+    if flat.size:
+        lo, hi = flat.min(0), flat.max(0)
+        span = np.maximum(hi - lo, 0.05 * max(float((hi - lo).max()), 1e-6))
+        mid = 0.5 * (lo + hi)
+        for setter, m, half in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), mid, 0.52 * span,
+                                   strict=True):
+            setter(m - half, m + half)
+        ax.set_box_aspect(tuple(span), zoom=0.86)
+    note = "" if scene.payload is not None else " (P1 has no payload state)"
+    header(fig, f"{run_label(ds)}: 3D paths in the leader's frame{paper_ref(ds, 'trajectory')}",
+           describe(ds) + note + "; origin = the leader's desired position, axes parallel to "
+           "the world's; o start, ^ end", diverged=diverged(ds),
+           handles=ax.get_legend_handles_labels()[0],
            labels=ax.get_legend_handles_labels()[1], panel_titles=False)
     return fig
 
 
+WEIGHT_DECADES = 6.0   # the log axis of the weight norms spans at most this many decades
+
+
+def weight_floor(norms: np.ndarray) -> float:
+    """The floor of the weights' log axis: the decade under nearly every positive norm (its
+    1st percentile, which leaves out the first instants of the growth from Θ(0) = 0), at most
+    :data:`WEIGHT_DECADES` decades under the largest."""
+    positive = norms[np.isfinite(norms) & (norms > 0.0)]
+    if positive.size == 0:
+        return 1e-6
+    top = np.floor(np.log10(positive.max()))
+    low = np.floor(np.log10(np.percentile(positive, 1.0)))
+    return float(10.0 ** max(low, top - WEIGHT_DECADES))
+
+
 @styled
 def weight_norms(ds: xr.Dataset) -> Figure:
-    """Norms of the network's output weights per quad and output (paper Fig. 32)."""
+    """Norms of the network's output weights per quad and output on a log axis, down to a
+    labelled floor (:data:`WEIGHT_DECADES` under the largest; Θ(0) = 0 is drawn on it) so that
+    every output's line is readable beside the largest one (paper Fig. 32, linear there)."""
     names = quad_names(ds)
     n = len(names)
     fig, axes = panel_figure(n, row_height=1.6)
     fig.subplots_adjust(left=0.95 / fig.get_figwidth())
     t = _time(ds)
     th = ds["theta_hat_norm"].values
+    floor = weight_floor(th)
     for i in range(n):
         ax = axes[i, 0]
-        tt, vv = decimate(t, th[:, i, :])
+        tt, vv = decimate(t, np.maximum(th[:, i, :], floor))
         for k in range(th.shape[2]):
-            ax.plot(tt[:, k], vv[:, k], color=OUTPUT_COLORS[k % 6],
+            ax.plot(tt[:, k], vv[:, k], color=OUTPUT_COLORS[k % len(OUTPUT_COLORS)],
                     label=f"‖Θ{k + 1}‖ (f{k + 1} estimate)")
+        log_axis(ax)
+        ax.axhline(floor, color="#666666", lw=0.8, ls=":")
+        ax.set_ylim(bottom=floor / 3.0)
         ax.set_ylabel(f"{names[i]}\n‖Θk‖ [units of fk]")
         mark_end(axes[i], ds)
+    axes[0, 0].text(0.01, floor, f"floor {floor:.0e}: smaller values (Θ(0) = 0) drawn on it",
+                    transform=axes[0, 0].get_yaxis_transform(), fontsize=7, color="#444444",
+                    va="bottom", ha="left")
     return finish(fig, axes, f"{run_label(ds)}: network weight norms{paper_ref(ds, 'weights')}",
-                  describe(ds) + "; Θ(0) = 0", diverged=diverged(ds), ncol=3)
+                  describe(ds) + "; Θ(0) = 0; log axis", diverged=diverged(ds), ncol=3)
 
 
 RUN_FIGURES = {

@@ -151,12 +151,12 @@ def plot_columns(axes_row, windows, t: np.ndarray, values: np.ndarray, labels=No
             ax.plot(tt[:, i], vv[:, i], label=label, **style)
 
 
-def zoom_columns(axes_row, windows, t: np.ndarray, values: np.ndarray,
-                 include=(0.0,)) -> None:
+def zoom_columns(axes_row, windows, t: np.ndarray, values: np.ndarray, include=()) -> None:
     """Fit the y axis of every zoomed column to ``values`` after its ``zoom_after`` (and to
-    ``include``), with a margin and at least :data:`MIN_ZOOM` of the run's largest magnitude
-    (a value that settles to zero reads as zero, not as 1e-15 noise); columns without a zoom
-    keep matplotlib's limits."""
+    the reference values in ``include``, e.g. a static tension), with a margin and at least
+    :data:`MIN_ZOOM` of the run's largest magnitude (a value that settles reads as a value,
+    not as 1e-15 noise), so a steady value sits inside the frame, not on its edge; columns
+    without a zoom keep matplotlib's limits."""
     finite = values[np.isfinite(values)]
     floor = MIN_ZOOM * float(np.abs(finite).max()) if finite.size else 0.0
     for ax, w in zip(axes_row, windows, strict=True):
