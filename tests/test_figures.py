@@ -78,7 +78,7 @@ def _check(fig: Figure, ds, name: str) -> None:
     for ax in axes:                                           # no empty panel
         assert ax.lines or ax.collections or ax.patches, (name, ax.get_ylabel())
         if ax.name == "3d":
-            assert ax.get_zlabel() == "z [m]"
+            assert ax.get_zlabel() == "z - z_d,leader [m]"   # the leader's frame
         for label in (ax.get_xlabel(), ax.get_ylabel()):
             assert not label or "[" in label, (name, label)
     entries = _legend_entries(fig)

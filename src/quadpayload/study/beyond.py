@@ -16,7 +16,14 @@ import io
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from quadpayload.study.document import Paragraph, Section, claims_table, status_tone, toned_table
+from quadpayload.study.document import (
+    Figure,
+    Paragraph,
+    Section,
+    claims_table,
+    status_tone,
+    toned_table,
+)
 from quadpayload.study.records import RunRecord
 from quadpayload.study.summary import fmt
 from quadpayload.study.verdicts import (
@@ -93,6 +100,12 @@ FIELD_RUNS: tuple[tuple[str, str, dict[str, Any], str, str], ...] = (
     ("field-pid", "field-nsmc", {"controller.kind": "pid", "reference.smooth_start": 5.0},
      "cascaded PID", "the cascaded PID under field conditions, 5 s smooth start"),
 )
+
+# the runs of the comparison figure of the controllers that carry the payload on P2
+# (``compare-carrying_payload``); with reproduce --field, the field runs get one of their own
+CARRYING_RUNS = ("cable-nsmc-tilt", "cable-smc-known-tilt", "cable-smc-unknown-integral",
+                 "cable-geometric", "cable-pid")
+CARRYING_FIGURE = "figures/compare-carrying_payload.png"
 
 TILT_P1 = ("tilt-smc-known", "tilt-smc-unknown", "tilt-nsmc")
 ST, SAT, SIGN = "chatter-smc-unknown-st", "chatter-smc-unknown", "chatter-smc-unknown-sign"
@@ -336,4 +349,24 @@ def beyond_sections(records: Sequence[RunRecord]) -> list[Section]:
                   "the last 20 s; the payload columns are the norm of the payload's position "
                   "error, P2 only; TV = total variation per second after 20 s). "
                   "`comparison.csv` holds the same table."),
-        comparison_table(comparison_rows(records))])]
+        comparison_table(comparison_rows(records)), *_carrying_figure(by_id)])]
+
+
+def _carrying_figure(by_id: Mapping[str, RunRecord]) -> list:
+    """The figure of the controllers that carry the payload on P2 and the paragraph that
+    introduces it, where reproduce drew it (two or more of :data:`CARRYING_RUNS` ran)."""
+    from quadpayload.viz.captions import carrying_caption
+    from quadpayload.viz.formation import SAFETY_SPANS
+
+    ran = [by_id[r] for r in CARRYING_RUNS if r in by_id
+           and by_id[r].status in ("completed", "diverged")]
+    if len(ran) < 2:
+        return []
+    s = ran[0].scenario
+    safety = SAFETY_SPANS * s.quadrotor.arm_length if s is not None else None
+    return [Paragraph("The controllers that carry the payload on P2, one line each: the "
+                      "payload's position error, the team's closest quad-to-quad distance "
+                      "with the safety distance (4 arm lengths) and the largest and smallest "
+                      "cable tension, over the transient and the whole run."),
+            Figure(CARRYING_FIGURE, carrying_caption({r.label or r.run_id: r.metrics
+                                                      for r in ran}, safety))]

@@ -302,7 +302,7 @@ def _caption(r: RunRecord | None, name: str, comparison: bool = False,
     marks = s is not None and bool(paper_marks_for(s.controller.kind, s.plant.model,
                                                    getattr(s.controller, "gains", None), name))
     return figure_caption(name, sampled=sampled or group_sampled, paper_values=marks,
-                          comparison=comparison)
+                          comparison=comparison, metrics=r.metrics if r is not None else None)
 
 
 def _views(records: list[RunRecord]) -> list[Section]:

@@ -59,7 +59,13 @@ from typing import Any
 
 from quadpayload.config.scenario import load_scenario, scenario_yaml
 from quadpayload.sim.store import package_version
-from quadpayload.study.beyond import BEYOND_FIGURES, BEYOND_RUNS, CHATTER, FIELD_RUNS
+from quadpayload.study.beyond import (
+    BEYOND_FIGURES,
+    BEYOND_RUNS,
+    CARRYING_RUNS,
+    CHATTER,
+    FIELD_RUNS,
+)
 from quadpayload.study.claims import evaluate_claims
 from quadpayload.study.errata import BY_ID, Erratum
 from quadpayload.study.records import RunRecord
@@ -76,7 +82,9 @@ LITERAL_BASE = "paper-nsmc"
 LITERAL_VARIANTS: tuple[Erratum, ...] = tuple(BY_ID[r] for r in ("R7", "R14", "R13", "R2",
                                                                   "R5"))
 GROUP_TITLES = {"paper": "paper (P1)", "cable": "cable plant (P2)", "beyond": "beyond the paper",
-                "chatter": "100 Hz ZOH, eta = eps = 50", "field": "field conditions"}
+                "chatter": "100 Hz ZOH, eta = eps = 50", "field": "field conditions",
+                "carrying": "controllers that carry the payload (P2)",
+                "carrying-field": "controllers that carry the payload, field conditions"}
 
 # per-run figures of the default study (a lean set; all_figures=True draws all of them).
 # The paper's own runs get the paper's figure set; the other groups are compared in overlays.
@@ -99,6 +107,8 @@ COMPARISON_FIGURES: dict[str, tuple[str, ...]] = {
     "paper": ("position_error", "inputs", "attitude_error", "lyapunov"),
     "cable": ("position_error", "inputs", "tension", "lyapunov"),
     "chatter": ("position_error", "inputs"),
+    "carrying": ("payload",),
+    "carrying-field": ("payload",),
 }
 
 
@@ -258,6 +268,9 @@ def reproduce(out: str | Path, *, cable: bool = True, literal: bool = False,
     for s in specs:
         if s.group in COMPARISON_FIGURES:
             groups.setdefault(s.group, []).append(s)
+    # the carrying controllers across their groups (viz.compare.carrying_figure)
+    groups["carrying"] = [s for s in specs if s.run_id in CARRYING_RUNS]
+    groups["carrying-field"] = [s for s in specs if s.group == "field"]
     compare_jobs = {g: list(COMPARISON_FIGURES[g]) for g, members in groups.items()
                     if len(members) > 1}
     n_tasks = len(specs) + sum(len(v) for v in compare_jobs.values())

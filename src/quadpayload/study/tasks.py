@@ -156,14 +156,14 @@ def compare_task(group: str, runs: list[tuple[str, str]], name: str, out_dir: st
                  formats: Sequence[str], title: str = "") -> dict[str, Any]:
     """One comparison figure of a group: ``runs`` = [(run id, legend label)], ``title`` the
     figure's (default: the group)."""
-    from quadpayload.viz.compare import COMPARISONS, comparison_figure, comparison_names
+    from quadpayload.viz.compare import comparison_figure, comparison_names, comparison_variables
     from quadpayload.viz.style import save_figure
 
     out = Path(out_dir)
     t0 = time.perf_counter()
     try:
-        var = COMPARISONS[name][0]
-        datasets = {f"{label} ({rid})": _load_variables(out / rid / "result.nc", [var])
+        variables = comparison_variables(name)
+        datasets = {f"{label} ({rid})": _load_variables(out / rid / "result.nc", variables)
                     for rid, label in runs}
         if name not in comparison_names(datasets):
             return {"group": group, "figures": [], "problems": []}

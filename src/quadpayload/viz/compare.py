@@ -1,6 +1,9 @@
-"""Overlays of several runs, one row per component of a logged quantity, in the time columns
-of :mod:`quadpayload.viz.timeaxes`: colour = run (its controller's colour from
-``presentation.CONTROLLER_LOOKS``), line style = quad.
+"""Overlays of several runs in the time columns of :mod:`quadpayload.viz.timeaxes`: one row per
+component of a logged quantity, colour = run (its controller's colour,
+``style.CONTROLLER_COLORS``), line style = quad (:func:`comparison_figure`); and the team's
+measures of the controllers that carry the payload, one line per run (:func:`carrying_figure`):
+the payload's error, the closest distance between two quads against the safety distance, the
+largest and the smallest cable tension.
 """
 
 from __future__ import annotations
@@ -13,6 +16,8 @@ import xarray as xr
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
+from quadpayload.sim.neighbours import per_sample
+from quadpayload.viz.formation import SAFETY_SPANS, safety_distance
 from quadpayload.viz.presentation import controller_look, diverged
 from quadpayload.viz.style import (
     ANGLE_LABELS,
@@ -21,7 +26,9 @@ from quadpayload.viz.style import (
     FORMATS,
     INPUT_LABELS,
     QUAD_STYLES,
+    SAFETY_COLOR,
     TIME_LABEL,
+    finish,
     header,
     log_axis,
     save_figure,
@@ -44,15 +51,48 @@ COMPARISONS = {
     "tension": ("tension", ("cable tension T [N]",), "cable tensions"),
 }
 LYAPUNOV_FLOOR = 1e-10   # V below this is drawn on it (labelled)
+# the team's measures of the controllers that carry the payload (P2): :func:`carrying_figure`
+CARRYING = "payload"
+CARRYING_VARIABLES = ("position", "payload_position", "payload_position_d", "tension")
+CARRYING_LABELS = ("payload error |e_L| [m]", "closest quad-quad [m]",
+                   "largest tension [N]", "smallest tension [N]")
+# line styles of the runs of one controller kind, in the order they come
+VARIANT_STYLES = ("-", "--", ":", "-.")
 
 
 def comparison_names(datasets: dict[str, xr.Dataset]) -> list[str]:
-    """The quantities of :data:`COMPARISONS` that every one of ``datasets`` logs."""
+    """The quantities of :data:`COMPARISONS` (and :data:`CARRYING`) that every one of
+    ``datasets`` logs."""
     names = []
-    for name, (var, _, _) in COMPARISONS.items():
-        if all(var in ds for ds in datasets.values()):
+    for name in (*COMPARISONS, CARRYING):
+        if all(v in ds for ds in datasets.values() for v in comparison_variables(name)):
             names.append(name)
     return names
+
+
+def comparison_variables(name: str) -> tuple[str, ...]:
+    """The logged variables the comparison ``name`` reads (what a task loads)."""
+    return CARRYING_VARIABLES if name == CARRYING else (COMPARISONS[name][0],)
+
+
+def closest_distance(positions: np.ndarray) -> np.ndarray:
+    """(T,) m: at every sample, the smallest distance between two quads of the team
+    (``positions`` (T, N, 3) m; infinite for fewer than two quads)."""
+    out = np.full(positions.shape[0], np.inf)
+    if positions.shape[1] >= 2:
+        for start, d in per_sample(positions):
+            out[start:start + len(d)] = d.min(axis=1)
+    return out
+
+
+def carrying_measures(ds: xr.Dataset) -> np.ndarray:
+    """(T, 4): the norm of the payload's position error [m], the closest distance between two
+    quads [m], the largest and the smallest cable tension [N], per sample."""
+    error = np.linalg.norm(ds["payload_position_d"].values - ds["payload_position"].values,
+                           axis=-1)
+    tension = ds["tension"].values
+    return np.stack([error, closest_distance(ds["position"].values), tension.max(axis=1),
+                     tension.min(axis=1)], axis=1)
 
 
 def _run_color(ds: xr.Dataset, k: int, used: set) -> str:
@@ -70,6 +110,8 @@ def comparison_figure(datasets: dict[str, xr.Dataset], name: str, *, title: str 
     :data:`COMPARISONS`), in the time columns of the first run (transient beside the whole
     run; a 0.2 s window for inputs of sampled runs): colour = run (controller), line style =
     quad."""
+    if name == CARRYING:
+        return carrying_figure(datasets, title=title)
     var, labels, what = COMPARISONS[name]
     rows = len(labels)
     first = next(iter(datasets.values()))
@@ -131,6 +173,72 @@ def comparison_figure(datasets: dict[str, xr.Dataset], name: str, *, title: str 
     header(fig, f"{title + ': ' if title else ''}{what}, {len(datasets)} runs overlaid", sub,
            diverged=bool(bad), handles=handles, labels=[x.get_label() for x in handles])
     return fig
+
+
+def _run_styles(datasets: dict[str, xr.Dataset]) -> list[dict]:
+    """Colour and line style per run: its controller's colour (a spare one for a kind without
+    one), and a line style per run of the same kind."""
+    used: dict[str, int] = {}
+    spares: dict[str, str] = {}
+    out = []
+    for ds in datasets.values():
+        kind = str(ds.attrs.get("controller", ""))
+        color = controller_look(kind).color
+        if color is None:
+            color = spares.setdefault(kind, EXTRA_COLORS[len(spares) % len(EXTRA_COLORS)])
+        k = used.get(kind, 0)
+        used[kind] = k + 1
+        out.append({"color": color, "ls": VARIANT_STYLES[k % len(VARIANT_STYLES)]})
+    return out
+
+
+@styled
+def carrying_figure(datasets: dict[str, xr.Dataset], *, title: str = "") -> Figure:
+    """The controllers that carry the payload, one line per run (colour = controller, line
+    style = a further run of the same controller), in the time columns of the first run:
+    the payload's position error, the closest distance between two quads of the team with
+    the safety distance (``formation.safety_distance``), the largest and the smallest cable
+    tension (zero: a slack cable)."""
+    first = next(iter(datasets.values()))
+    fig, axes, windows = window_figure(first, len(CARRYING_LABELS), row_height=1.6)
+    styles = _run_styles(datasets)
+    measured = {label: (ds["time"].values, carrying_measures(ds)) for label, ds in
+                datasets.items()}
+    for (label, ds), style in zip(datasets.items(), styles, strict=True):
+        t, values = measured[label]
+        for r in range(len(CARRYING_LABELS)):
+            plot_columns(axes[r], windows, t, values[:, r], [label] if r == 0 else None,
+                         styles=[style], lw=1.0)
+            if diverged(ds):
+                ts = float(ds.attrs.get("status_time_s", np.nan))
+                if np.isfinite(ts):
+                    for ax in axes[r]:
+                        ax.axvline(ts, color=style["color"], lw=0.7, ls="--")
+    safeties = sorted({v for v in (safety_distance(ds) for ds in datasets.values())
+                       if v is not None})
+    for k, d in enumerate(safeties):
+        for ax in axes[1]:
+            ax.axhline(d, color=SAFETY_COLOR, lw=1.0, ls=":",
+                       label=f"safety {SAFETY_SPANS:g} l = {d:.2f} m" if k == 0 else None)
+    t_all = np.concatenate([t for t, _ in measured.values()])
+    for r in range(len(CARRYING_LABELS)):
+        v_all = np.concatenate([v[:, r] for _, v in measured.values()])
+        zoom_columns(axes[r], windows, t_all, v_all,
+                     include=(safeties[0],) if r == 1 and safeties else ())
+        axes[r, 0].set_ylabel(CARRYING_LABELS[r])
+    for ax in axes[3]:
+        ax.axhline(0.0, color="k", lw=0.4, alpha=0.5)
+    closest = {label: float(np.nanmin(v[:, 1], initial=np.inf)) for label, (_, v) in
+               measured.items()}
+    below = [f"{lab} {d:.2f} m" for lab, d in closest.items() if safeties and d < safeties[0]]
+    sub = "colour = controller, line style = another run of the same controller; "
+    sub += ("closer than the safety distance: " + ", ".join(below) if below else
+            "no run brings two quads closer than the safety distance") if safeties else ""
+    bad = [f"{lab}: {ds.attrs.get('status_message', '')}" for lab, ds in datasets.items()
+           if diverged(ds)]
+    sub += "; " + "; ".join(bad) if bad else ""
+    return finish(fig, axes, f"{title + ': ' if title else ''}payload error, closest quads "
+                  f"and cable tensions, {len(datasets)} runs", sub, diverged=bool(bad), ncol=3)
 
 
 def write_comparison_figures(datasets: dict[str, xr.Dataset], out_dir: str | Path, prefix: str,
