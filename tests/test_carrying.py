@@ -16,8 +16,12 @@ from quadpayload.study.beyond import CARRYING_FIGURE, CARRYING_RUNS, beyond_sect
 from quadpayload.study.records import RunRecord
 from quadpayload.study.tasks import compare_task
 from quadpayload.viz import compare, style
-from quadpayload.viz.captions import COMPARISON_CAPTIONS, RUN_CAPTIONS, carrying_caption
-from quadpayload.viz.captions import figure_caption
+from quadpayload.viz.captions import (
+    COMPARISON_CAPTIONS,
+    RUN_CAPTIONS,
+    carrying_caption,
+    figure_caption,
+)
 from quadpayload.viz.formation import safety_distance
 from quadpayload.viz.presentation import scenario_of
 

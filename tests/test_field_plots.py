@@ -8,7 +8,8 @@ import pandas as pd
 import pytest
 
 from quadpayload.viz import field_plots
-from quadpayload.viz.style import inside_canvas
+from quadpayload.viz.presentation import CONTROLLER_LOOKS
+from quadpayload.viz.style import QUAD_COLORS, inside_canvas
 
 DRAWS = 4
 CONTROLLERS = ("nsmc", "nsmc-tilt", "pid", "geometric")
@@ -143,7 +144,9 @@ def test_distributions_of_a_measure(runs):
 def test_controller_colours():
     styles = field_plots.controller_styles(["nsmc", "nsmc-tilt", "smc-unknown", "pid"])
     colors = [s["color"] for s in styles.values()]
-    assert colors[0] == "#0072B2" and colors[2] == "#E69F00"    # presentation.CONTROLLER_LOOKS
+    assert colors[0] == CONTROLLER_LOOKS["nsmc"].color                # one per controller
+    assert colors[2] == CONTROLLER_LOOKS["smc_unknown"].color
+    assert not set(colors) & set(QUAD_COLORS)                       # never a quad's colour
     assert len(set(colors)) == 4
 
 

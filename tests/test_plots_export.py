@@ -58,7 +58,7 @@ def test_comparison_figure_overlays_runs(ds):
     assert labels[2:] == ["quad 1 (leader)", "quad 2", "quad 3"]   # quads by line style
     assert len(fig.get_axes()) == 3
     assert fig.get_axes()[0].get_ylabel() == "x error [m]"
-    assert set(compare.comparison_names({"a": ds})) == set(compare.COMPARISONS)
+    assert set(compare.comparison_names({"a": ds})) == {*compare.COMPARISONS, compare.CARRYING}
 
 
 def test_diverged_run_is_drawn(ds):

@@ -27,7 +27,6 @@ from quadpayload.viz.presentation import controller_look
 from quadpayload.viz.style import (
     EXTRA_COLORS,
     FORMATS,
-    OKABE_ITO,
     QUAD_STYLES,
     header,
     log_axis,
@@ -74,8 +73,8 @@ MEASURE_AXES = {
 MAIN_MEASURES = ("payload_rms_m", "formation_rms_m", "saturation_share", "thrust_impulse_ns")
 DEGRADATION_MEASURE = "payload_rms_m"
 MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*")
-# colours for study labels without a look; the yellow last, it is faint on white
-FALLBACK_COLORS = tuple(dict.fromkeys((*OKABE_ITO[:7], *EXTRA_COLORS, "#999999", OKABE_ITO[7])))
+# colours for study labels without a look: the spare controller colours, never a quad's
+FALLBACK_COLORS = (*EXTRA_COLORS, "#999999")
 HEATMAP_CMAP = "viridis"      # sequential, colour-blind safe, readable in grey
 MISSING_CELL = "#dddddd"      # a controller without runs in a condition
 DECADES_FOR_LOG = 2.0         # a positive measure spanning this many decades is drawn on log y

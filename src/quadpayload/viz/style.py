@@ -77,7 +77,7 @@ CONTROLLER_COLORS = {
     "none": "#999999",         # grey
 }
 # controllers without an entry (plug-ins) and repeats of a kind in one overlay
-EXTRA_COLORS = ("#AA4499", "#44AA99", "#661100", "#6699CC")
+EXTRA_COLORS = ("#AA4499", "#44AA99", "#661100", "#6699CC", "#DDCC77", "#CC6677")
 OUTPUT_COLORS = ("#0d0887", "#5302a3", "#8b0aa5", "#ba3388", "#dc5d67", "#f58b47")
 PAYLOAD_COLOR = "#333333"
 DESIGN_COLOR = "#555555"    # the design formation, its distances, the static tension
