@@ -29,6 +29,8 @@ Output folder::
     DIR/figures/cable-nsmc_animation.gif  a short animation of the cable-plant NSMC run
     DIR/figures/<run>_<figure>.png|.pdf|.svg   per-run figures (viz.run_figures.RUN_FIGURES)
     DIR/figures/compare-<group>_<q>.png|.pdf|.svg  the group's runs overlaid per quantity
+    DIR/figures/compare-carrying_payload.png|...   the controllers that carry the payload on P2
+                                          (and compare-carrying-field_payload with --field)
     DIR/summary.csv                       one row per run (summary.SUMMARY_COLUMNS)
     DIR/claims.json                       the claims table with what each claim read
     DIR/report.md, DIR/report.html        the report (HTML self-contained)
