@@ -16,14 +16,7 @@ import io
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from quadpayload.study.document import (
-    Figure,
-    Paragraph,
-    Section,
-    claims_table,
-    status_tone,
-    toned_table,
-)
+from quadpayload.study.document import Paragraph, Section, claims_table, status_tone, toned_table
 from quadpayload.study.records import RunRecord
 from quadpayload.study.summary import fmt
 from quadpayload.study.verdicts import (
@@ -355,6 +348,7 @@ def beyond_sections(records: Sequence[RunRecord]) -> list[Section]:
 def _carrying_figure(by_id: Mapping[str, RunRecord]) -> list:
     """The figure of the controllers that carry the payload on P2 and the paragraph that
     introduces it, where reproduce drew it (two or more of :data:`CARRYING_RUNS` ran)."""
+    from quadpayload.study.document import Figure
     from quadpayload.viz.captions import carrying_caption
     from quadpayload.viz.formation import SAFETY_SPANS
 

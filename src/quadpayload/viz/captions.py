@@ -108,14 +108,21 @@ def _position(m: Mapping) -> str | None:
             f"quad {q}{_steady_window(m)}{{marks}}.")
 
 
+# the steady thrust, by the name metrics.json gives it: the signed mean where it has one
+STEADY_THRUST = (("steady_mean_u", "the mean u1"), ("steady_mean_abs_u", "the mean |u1|"),
+                 ("steady_abs_u", "the mean |u1|"))
+
+
 def _inputs(m: Mapping) -> str | None:
     peak = _worst(m, "peak_abs_u", ("u1",))
-    steady = _worst(m, "steady_abs_u", ("u1",))
     if peak is None:
         return None
     text = f"The thrust peaks at |u1| = {abs(peak[0]):.3g} N (quad {peak[1]})"
-    if steady is not None:
-        text += f"; the mean |u1| at the end is {abs(steady[0]):.3g} N{_steady_window(m)}"
+    for key, what in STEADY_THRUST:
+        steady = _worst(m, key, ("u1",))
+        if steady is not None:
+            text += f"; {what} at the end is {steady[0]:.3g} N{_steady_window(m)}"
+            break
     return text + "{window}{marks}."
 
 
