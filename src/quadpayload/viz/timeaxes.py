@@ -51,6 +51,16 @@ def sampled_control(ds: xr.Dataset) -> bool:
     return s is not None and s.sim.control == "sampled"
 
 
+# logged variables that a sampled controller holds between its instants: the inputs (the
+# engine logs the held value at each sample, so the value at t holds until the next sample)
+HELD_VARIABLES = ("u",)
+
+
+def held(ds: xr.Dataset, var: str) -> bool:
+    """True when ``var`` of this run is a zero-order-hold signal, drawn as a staircase."""
+    return var in HELD_VARIABLES and sampled_control(ds)
+
+
 def transient_end(ds: xr.Dataset) -> float:
     """The end of the transient panel: the smallest of :data:`TRANSIENT_CHOICES` that holds
     1.2 times the time after which every position error stays within :data:`SETTLED` of its
@@ -121,10 +131,16 @@ def _span(t: np.ndarray, start: float, end: float) -> slice:
 
 
 def plot_columns(axes_row, windows, t: np.ndarray, values: np.ndarray, labels=None, *,
-                 styles=None, **kw) -> None:
+                 styles=None, steps: bool = False, **kw) -> None:
     """``values`` (T, k) in every column of a row, one line per series (quad colours and line
-    styles unless ``styles`` gives a dict per series); ``labels`` go on the first column."""
+    styles unless ``styles`` gives a dict per series); ``labels`` go on the first column.
+
+    ``steps``: a zero-order-hold signal, drawn as a staircase (each sample holds until the
+    next); decimation keeps a subset of the samples, so what is drawn stays a staircase.
+    """
     values = values[:, None] if values.ndim == 1 else values
+    if steps:
+        kw = {"drawstyle": "steps-post", **kw}
     for col, (ax, w) in enumerate(zip(axes_row, windows, strict=True)):
         sl = _span(t, w.start, w.end)
         tt, vv = decimate(t[sl], values[sl], COLUMN_POINTS)
@@ -135,12 +151,12 @@ def plot_columns(axes_row, windows, t: np.ndarray, values: np.ndarray, labels=No
             ax.plot(tt[:, i], vv[:, i], label=label, **style)
 
 
-def zoom_columns(axes_row, windows, t: np.ndarray, values: np.ndarray,
-                 include=(0.0,)) -> None:
+def zoom_columns(axes_row, windows, t: np.ndarray, values: np.ndarray, include=()) -> None:
     """Fit the y axis of every zoomed column to ``values`` after its ``zoom_after`` (and to
-    ``include``), with a margin and at least :data:`MIN_ZOOM` of the run's largest magnitude
-    (a value that settles to zero reads as zero, not as 1e-15 noise); columns without a zoom
-    keep matplotlib's limits."""
+    the reference values in ``include``, e.g. a static tension), with a margin and at least
+    :data:`MIN_ZOOM` of the run's largest magnitude (a value that settles reads as a value,
+    not as 1e-15 noise), so a steady value sits inside the frame, not on its edge; columns
+    without a zoom keep matplotlib's limits."""
     finite = values[np.isfinite(values)]
     floor = MIN_ZOOM * float(np.abs(finite).max()) if finite.size else 0.0
     for ax, w in zip(axes_row, windows, strict=True):
