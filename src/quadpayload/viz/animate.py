@@ -22,7 +22,7 @@ import numpy as np
 
 from quadpayload.sim.store import atomic_write
 from quadpayload.viz.scene import Scene, frame_indices, min_quad_distance, run_scene, view_box
-from quadpayload.viz.style import PAYLOAD_COLOR, QUAD_COLORS, STYLE, new_figure
+from quadpayload.viz.style import GROUND_COLOR, PAYLOAD_COLOR, QUAD_COLORS, STYLE, new_figure
 
 FORMATS = (".mp4", ".gif")
 TRAIL_S = 3.0           # seconds of path drawn behind each quad
@@ -117,7 +117,7 @@ class _Drawing:
                     note = f"white: hover\n({s.static_tension:.2f} N)\n" + note
                 fig.text(0.885, 0.17, note, ha="left", va="top", fontsize=8)
             self.panels = [self._artists(top_ax, (0, 1)), self._artists(side_ax, (0, 2))]
-            self.ground = side_ax.axhline(0.0, color="#8a6d3b", lw=1.5, animated=True)
+            self.ground = side_ax.axhline(0.0, color=GROUND_COLOR, lw=1.5, animated=True)
             self.moving = [self.numbers, self.ground] + [a for p in self.panels
                                                          for a in p["all"]]
             fig.canvas.draw()

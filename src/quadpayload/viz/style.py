@@ -81,6 +81,7 @@ EXTRA_COLORS = ("#AA4499", "#44AA99", "#661100", "#6699CC", "#DDCC77", "#CC6677"
 OUTPUT_COLORS = ("#0d0887", "#5302a3", "#8b0aa5", "#ba3388", "#dc5d67", "#f58b47")
 PAYLOAD_COLOR = "#333333"
 DESIGN_COLOR = "#555555"    # the design formation, its distances, the static tension
+GROUND_COLOR = "#8a6d3b"    # the ground (the animation's side view, the viewer's plane)
 SAFETY_COLOR = "#b00000"
 PAPER_COLOR = "#7a5c00"     # the paper's reported values (bands and lines)
 # one line style per quad (with its colour in a run's figures, alone in comparisons)

@@ -25,15 +25,19 @@ import numpy as np
 from quadpayload.sim.store import atomic_write_text
 from quadpayload.viz.animate import CONTROLLER_NAMES, tension_colormap, tension_limit
 from quadpayload.viz.scene import Scene, adaptive_frame_indices, run_scene, view_box
-from quadpayload.viz.style import QUAD_COLORS, decimate, stride
+from quadpayload.viz.style import (
+    DESIGN_COLOR,
+    GROUND_COLOR,
+    PAYLOAD_COLOR,
+    QUAD_COLORS,
+    decimate,
+    stride,
+)
 
 MAX_FRAMES = 300       # slider positions
 PATH_POINTS = 600      # per quad path in the 3D scene (besides every frame's sample)
 SERIES_POINTS = 800    # per time series
-PAYLOAD_COLOR = "#333333"
-DESIGN_COLOR = "#555555"    # the design formation and the hover tension
-GROUND_COLOR = "#8a6d3b"    # the ground, as in the animation's side view
-CURSOR_COLOR = "#555555"
+CURSOR_COLOR = DESIGN_COLOR
 DIV_ID = "quadpayload-view"
 
 
