@@ -12,6 +12,7 @@ from __future__ import annotations
 import csv
 import dataclasses
 import json
+import re
 from pathlib import Path
 
 import pytest
@@ -84,15 +85,16 @@ def test_steady_error_claim_from_hand_written_metrics():
     row = evaluate_claims(records, [STEADY_ERRORS])[0]
     assert row.verdict == "partly reproduced"
     assert row.ours == "|e_x| = 0.91, 0.90, 0.92 m, |e_y| = 0.27, 0.27, 0.27 m (quads 1..3)"
-    assert row.reason.startswith("x: the structural offset (errata)")
-    assert "y: 0.27, 0.27, 0.27 m instead of ~0, 0.5, 0.5 m" in row.reason
+    assert row.reason.startswith("x: in the band")
+    assert "y: 0.27, 0.27, 0.27 m, not ~0, 0.5, 0.5 m" in row.reason
+    assert [held for held, _ in row.parts] == [True, False]
     # the paper's pattern in y as well: reproduced; x of 1.2 m outside 1.1: differs in x
     records["paper-smc-known"] = _record("paper-smc-known", [0.9, 0.9, 0.9], [0.1, 0.45, 0.6])
     assert evaluate_claims(records, [STEADY_ERRORS])[0].verdict == "reproduced"
     records["paper-smc-known"] = _record("paper-smc-known", [1.2, 0.9, 0.9], [0.1, 0.45, 0.6])
     row = evaluate_claims(records, [STEADY_ERRORS])[0]
     assert row.verdict == "partly reproduced"
-    assert "x: 1.20, 0.90, 0.90 m lies outside 0.84-1 m (+-0.1 m)" in row.reason
+    assert "x: 1.20, 0.90, 0.90 m, outside 0.84-1 m ± 0.1 m" in row.reason
 
 
 def test_optional_runs_and_status_notes():
@@ -133,6 +135,25 @@ def test_a_new_claim_is_one_record():
     assert row.verdict == "differs" and row.reason == "13.0 N is not 11 N; busy"
 
 
+# a formula in ASCII: an operator inside parentheses, "(a4/a2)", "(m + m_L) g / (1 + ...)"
+_ASCII_MATH = re.compile(r"\([^()]*[+/*^][^()]*\)")
+
+
+def test_reasons_are_short_and_in_plain_words():
+    """The full study's reasons, judged again from its stored numbers: a sentence a reader
+    takes in at a glance (at most 55 words), no formula written out in ASCII, and the numbers
+    still there (they come from the runs)."""
+    rows = {r.id: r for r in judge_stored_claims((DATA / "reproduce-claims.json").read_text())}
+    for r in rows.values():
+        assert len(r.reason.split()) <= 55, (r.id, len(r.reason.split()))
+        assert not _ASCII_MATH.search(r.reason), (r.id, _ASCII_MATH.search(r.reason)[0])
+    values = rows["smc-known-thrust"].measurement.values
+    for key in ("hover_p1", "hover_p2", "weight"):
+        assert f"{values[key]:.2f} N" in rows["smc-known-thrust"].reason
+    assert f"{rows['smc-unknown-chattering'].measurement.values['index']:.2f}" in \
+        rows["smc-unknown-chattering"].reason
+
+
 def test_stored_claims_are_judged_again_by_the_current_rules():
     stored = (DATA / "reproduce-claims.json").read_text()
     rows = judge_stored_claims(stored)
@@ -144,7 +165,7 @@ def test_stored_claims_are_judged_again_by_the_current_rules():
     other = dataclasses.replace(STEADY_ERRORS, paper_values={
         **STEADY_ERRORS.paper_values, "x_low": 1.05, "x_high": 1.1})
     row = judge_stored_claims(stored, [other])[0]
-    assert row.verdict == "differs" and "lies outside 1.05-1.1 m (+-0.1 m)" in row.reason
+    assert row.verdict == "differs" and "outside 1.05-1.1 m ± 0.1 m" in row.reason
 
 
 _SUMMARY_COLUMN = {"steady_error_m": "steady_e{}_m", "peak_abs_u": "peak_{}",

@@ -140,15 +140,13 @@ STEADY_ERRORS = Claim(
           Each("ex_others", "{run} {value:.2f} m", prefix="; worst |e_x| of ")),
     parts=(
         Part(every_in_band("ex", "x"),
-             "x: the structural offset (errata), e_x,ss = (a4/a2) theta_ss: a steady tilt "
-             "against drag and the eq.-8 forces with theta_d = 0; it is the same for every "
-             "controller, so no estimator removes it",
-             "x: {ex:.2f} m lies outside {paper_x_low:g}-{paper_x_high:g} m (+-{tol_x:g} m)"),
+             "x: in the band; drag needs a steady tilt, which surfaces with zero desired tilt "
+             "turn into a position offset (errata)",
+             "x: {ex:.2f} m, outside {paper_x_low:g}-{paper_x_high:g} m ± {tol_x:g} m"),
         Part(_y_pattern,
              "y: quads 2, 3 within {tol_y:g} m of {paper_y_followers:g} m, quad 1 near zero",
-             "y: {ey:.2f} m instead of ~{paper_y_leader:g}, {paper_y_followers:g}, "
-             "{paper_y_followers:g} m; the y offset is set by the coupled-surface gains "
-             "a21..a24, which the paper does not give (R8: ours from lambda = 0.7)"),
+             "y: {ey:.2f} m, not ~{paper_y_leader:g}, {paper_y_followers:g}, "
+             "{paper_y_followers:g} m (set by gains the paper does not give, R8)"),
     ),
     noted=(KNOWN,),
 )
@@ -171,23 +169,19 @@ THRUST = Claim(
           Text(", {steady_cable:.2f} N on P2 (cable-smc-known)", needs=("steady_cable",))),
     parts=(
         Part(near_relative("peak", "peak_u1"),
-             "peak: matches with the paper-magnitudes gains (R9; the peak scales with eta1)",
-             "peak: differs with the paper-magnitudes gains (R9; the peak scales with eta1)"),
+             "peak: matches at the paper's gains (it grows with eta1, R9)",
+             "peak: {peak:.0f} N, not {paper_peak_u1:g} N, even at the paper's gains (R9)"),
         Part(near("steady", "steady_u1"),
-             "steady: eq. 8 as printed gives (m + m_L) g / (1 + (N-1) sin alpha) = "
-             "{hover_p1:.2f} N per quad (less than the quad's own weight {weight:.2f} N); a "
-             "physical plant needs m g + m_L g / N = {hover_p2:.2f} N; {paper_steady_u1:g} N "
-             "follows from neither"),
+             "steady: the printed model (eq. 8) hovers at {hover_p1:.2f} N a quad, below its "
+             "own weight {weight:.2f} N; carrying the payload takes {hover_p2:.2f} N; neither "
+             "is {paper_steady_u1:g} N"),
     ),
     noted=(KNOWN, CHATTER_KNOWN),
 )
 
 _U4_FORMULA = (
-    "exactly (I_z / a41)(eta4 s4(0) + eps4) = {u4_formula_known:.1f} N m ({iz_known:g} / "
-    "{a41_known:g} x ({eta4_known:g} x {s40_known:.3g} + {eps4_known:g})) and "
-    "{u4_formula_unknown:.1f} N m ({iz_unknown:g} / {a41_unknown:g} x ({eta4_unknown:g} x "
-    "{s40_unknown:.3g} + {eps4_unknown:g})), with s4(0) = a42 e_psi(0); the paper's values pin "
-    "eta4 = eps4 = 50 (R9)")
+    "both are the yaw law at t = 0 ({u4_formula_known:.1f} and {u4_formula_unknown:.1f} N m), "
+    "which fixes the paper's eta4 = {eta4_unknown:g}, eps4 = {eps4_unknown:g} (R9)")
 
 YAW_TORQUE = Claim(
     id="u4-peaks",
@@ -207,7 +201,8 @@ YAW_TORQUE = Claim(
         Part(_u4_matches("known"), ""),
         Part(_u4_matches("unknown"), ""),
         Part(earlier_parts_hold, _U4_FORMULA,
-             "peak u4 does not match the paper or the formula: " + _U4_FORMULA, counts=False),
+             "the peaks match neither the paper nor the yaw law at t = 0 ({u4_formula_known:.1f} "
+             "and {u4_formula_unknown:.1f} N m)", counts=False),
     ),
     noted=(CHATTER_KNOWN, CHATTER_UNKNOWN),
 )
@@ -229,17 +224,15 @@ CHATTERING = Claim(
           Text("; NSMC at the same rate (chatter-nsmc): TV {tv_n:.3g} N/s", needs=("tv_n",))),
     parts=(
         Part(above("tv_c", "chatter_tv"), "chatters in continuous time",
-             "not in continuous time: the paper's sat boundary layer is linear feedback inside "
-             "|s| < kappa and does not chatter under ode45"),
+             "none in continuous time, where sat is linear feedback inside its boundary layer"),
         Part(above("tv_s", "chatter_tv"),
-             "it appears with the sampled controller: T_s (eta + eps/kappa) = {index:.2f} (sat "
-             "chatters once this is about 1.5 or more)",
-             "no chattering with the sampled controller either (T_s (eta + eps/kappa) = "
-             "{index:.2f})"),
+             "it appears at {rate:g} Hz sampling (switching gain per sample {index:.2f}; sat "
+             "chatters from about 1.5)",
+             "none at {rate:g} Hz sampling either (switching gain per sample {index:.2f})"),
         Part(at_most("tv_n", "chatter_tv"),
-             "the NSMC stays smooth because it has no switching term (Remark 4.2), not because "
-             "of learning", "the NSMC chatters too at this rate", counts=False, needs=("tv_n",)),
-        Part(None, "chattering = total variation of u above {tol_chatter_tv:g} N/s after 20 s",
+             "the NSMC stays smooth as it has no switching term (Remark 4.2)",
+             "the NSMC chatters too at this rate", counts=False, needs=("tv_n",)),
+        Part(None, "chattering: u varies by more than {tol_chatter_tv:g} N/s after 20 s",
              counts=False),
     ),
     verdict=first_part_decides,
@@ -265,20 +258,19 @@ NSMC_LEARNS = Claim(
           "{ey_n:.2f} m; peak u1 {u1:.1f} N at eta1 = {eta1:g}; TV of u1..u3 {tv_n:.3g} N/s",
           Text(" ({tv_100:.3g} N/s at 100 Hz, eta = 50)", needs=("tv_100",))),
     parts=(
-        Part(_z_removed, "z: about zero (the SMC with unknown dynamics keeps a z offset)",
-             "z: {ez_n:.3f} m is not near zero"),
+        Part(_z_removed, "z: about zero (SMC unknown: {ez_u:.3f} m)",
+             "z: {ez_n:.3f} m, not near zero"),
         Part(at_most("ex_n", "ey_n", "near_zero"), "x, y: near zero",
-             "x, y: the structural offset (errata) stays (s_ss = 0 forces e_ss = (a4/a2) "
-             "zeta_ss; no estimator removes it; a tilt feed-forward or integral action would, "
-             "both outside the paper)"),
+             "x, y: {ex_n:.2f} and {ey_n:.2f} m stay, the structural offset (errata) that no "
+             "estimator removes"),
         Part(below("u1", "u1_peak"),
-             "u1: peak {u1:.1f} N < {paper_u1_peak:g} N at eta1 = {eta1:g} (tens of N; the "
-             "peak scales with eta1, R9)",
-             "u1: peak {u1:.1f} N >= {paper_u1_peak:g} N at eta1 = {eta1:g} (tens of N; the "
-             "peak scales with eta1, R9)"),
+             "u1: peak {u1:.1f} N, below {paper_u1_peak:g} N at eta1 = {eta1:g} (it grows "
+             "with eta1, R9)",
+             "u1: peak {u1:.1f} N, not below {paper_u1_peak:g} N at eta1 = {eta1:g} (it "
+             "grows with eta1, R9)"),
         Part(at_most("tv_n", "chatter_tv"),
-             "no chattering, but there is none before learning either: the NSMC has no "
-             "switching term", "its inputs chatter"),
+             "no chattering, as before learning: there is no switching term",
+             "its inputs chatter"),
     ),
     noted=(NSMC,),
 )

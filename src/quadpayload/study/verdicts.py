@@ -259,6 +259,8 @@ class ClaimResult:
     reason: str
     runs: tuple[str, ...]
     measurement: Measurement
+    # (whether it held, its reason) per counted part that gives a reason, in order
+    parts: tuple[tuple[bool, str], ...] = ()
 
 
 # --- evaluation ------------------------------------------------------------------------------
@@ -305,6 +307,7 @@ def judge(claim: Claim, m: Measurement) -> ClaimResult:
     ctx = _context(claim, m.values)
     held: list[bool] = []
     reasons: list[str] = []
+    outcomes: list[tuple[bool, str]] = []
     for part in claim.parts:
         if any(n not in m.values for n in part.needs):
             continue
@@ -315,9 +318,11 @@ def judge(claim: Claim, m: Measurement) -> ClaimResult:
         text = part.holds if ok or part.fails is None else part.fails
         if text:
             reasons.append(_FORMAT.format(text, **ctx))
+            if part.counts:
+                outcomes.append((ok, reasons[-1]))
     ours = "".join(_ours_piece(p, m.values, ctx) for p in claim.ours) + m.notes
     return ClaimResult(claim.id, claim.text, claim.paper, ours, claim.verdict(held),
-                       "; ".join(reasons), claim.runs, m)
+                       "; ".join(reasons), claim.runs, m, tuple(outcomes))
 
 
 def _ours_piece(piece: str | Text | Each, values: Values, ctx: Values) -> str:
