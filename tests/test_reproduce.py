@@ -201,8 +201,11 @@ def test_summary_csv_one_row_per_run(study):
         assert float(r["min_quad_distance_m"]) == pytest.approx(
             metrics["min_quad_distance_m"], rel=1e-5)
         for col in ("rms_ez_m", "peak_u1", "steady_u1", "tv_u2_per_s", "hf_u2_share",
-                    "wall_time_s"):
+                    "wall_time_s", "compile_time_s", "run_time_s"):
             assert r[col] != "", (r["run"], col)
+        # the wall time is the compilation (or loading from the cache) and the run, apart
+        assert float(r["wall_time_s"]) == pytest.approx(
+            float(r["compile_time_s"]) + float(r["run_time_s"]), rel=1e-4)
     cable = next(r for r in rows if r["run"] == "cable-nsmc")
     assert float(cable["min_quad_payload_distance_m"]) > 0.0 and cable["max_tension_n"]
     paper = next(r for r in rows if r["run"] == "paper-nsmc")
@@ -371,13 +374,17 @@ def test_a_failing_run_is_reported_with_status_error(tmp_path, monkeypatch):
 # --- the numbers of the study against a stored reference ------------------------------------
 
 REFERENCE = Path(__file__).parent / "data"
-NOT_COMPARED = {"wall_time_s"}   # machine-dependent
+NOT_COMPARED = {"wall_time_s", "compile_time_s", "run_time_s"}   # machine-dependent
 
 
 def _same_table(got: list[dict[str, str]], ref: list[dict[str, str]]) -> None:
-    """Same columns and rows; numbers equal to the precision summary.csv prints them (6
-    significant digits, so a relative 1e-5), text equal."""
-    assert [list(r) for r in got] == [list(r) for r in ref]
+    """Same columns (the machine-dependent ones aside) and rows; numbers equal to the
+    precision summary.csv prints them (6 significant digits, so a relative 1e-5), text
+    equal."""
+    def compared(row):
+        return [k for k in row if k not in NOT_COMPARED]
+
+    assert [compared(r) for r in got] == [compared(r) for r in ref]
     for g, r in zip(got, ref, strict=True):
         for key in r:
             if key in NOT_COMPARED:

@@ -25,7 +25,9 @@ class RunRecord:
     message: str = ""
     status_time_s: float = float("nan")
     t_end_s: float = 0.0
-    wall_time_s: float = float("nan")
+    wall_time_s: float = float("nan")      # compile_time_s + run_time_s
+    compile_time_s: float = float("nan")   # the kernels compiled or loaded from the cache
+    run_time_s: float = float("nan")       # the simulation once they are
     metrics: dict[str, Any] = field(default_factory=dict)
     scenario_yaml: str = ""
     figures: list[str] = field(default_factory=list)   # paths relative to the study folder

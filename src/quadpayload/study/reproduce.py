@@ -354,6 +354,8 @@ def reproduce(out: str | Path, *, cable: bool = True, literal: bool = False,
             purpose=s.purpose, resolution=s.resolution, status=raw.get("status", "error"),
             message=raw.get("message", ""), status_time_s=raw.get("status_time_s", float("nan")),
             t_end_s=raw.get("t_end_s", 0.0), wall_time_s=raw.get("wall_time_s", float("nan")),
+            compile_time_s=raw.get("compile_time_s", float("nan")),
+            run_time_s=raw.get("run_time_s", float("nan")),
             metrics=raw.get("metrics", {}), scenario_yaml=scenario_yaml(scenarios[s.run_id]),
             figures=raw.get("figures", []), views=raw.get("views", []),
             extras=raw.get("extras", {})))

@@ -13,7 +13,7 @@ from quadpayload.study.records import RunRecord, overrides_text
 
 SUMMARY_COLUMNS = [
     "run", "group", "scenario", "overrides", "plant", "controller", "status", "status_message",
-    "status_time_s", "t_end_s", "wall_time_s",
+    "status_time_s", "t_end_s", "wall_time_s", "compile_time_s", "run_time_s",
     "steady_ex_m", "steady_ey_m", "steady_ez_m", "rms_ex_m", "rms_ey_m", "rms_ez_m",
     "peak_u1", "peak_u2", "peak_u3", "peak_u4", "steady_u1", "steady_u2", "steady_u3",
     "steady_u4", "tv_u1_per_s", "tv_u2_per_s", "tv_u3_per_s", "tv_u4_per_s",
@@ -22,7 +22,9 @@ SUMMARY_COLUMNS = [
 ]
 SUMMARY_UNITS = {
     "status_time_s": "time of divergence [s]", "t_end_s": "last logged time [s]",
-    "wall_time_s": "simulation wall time [s]",
+    "wall_time_s": "simulation wall time, compilation included [s]",
+    "compile_time_s": "compiling the run's kernels or loading them from the cache [s]",
+    "run_time_s": "the simulation without compilation [s]",
     "steady_e": "worst quad's |mean error| over the last 20 s [m]",
     "rms_e": "worst quad's RMS error over the run [m]",
     "peak_u": "worst quad's peak |u| [N; u4 N m]",
@@ -59,7 +61,8 @@ def summary_row(rec: RunRecord) -> dict[str, Any]:
                status=rec.status, status_message=rec.message,
                status_time_s=None if rec.completed or not math.isfinite(rec.status_time_s)
                else rec.status_time_s,
-               t_end_s=rec.t_end_s, wall_time_s=rec.wall_time_s)
+               t_end_s=rec.t_end_s, wall_time_s=rec.wall_time_s,
+               compile_time_s=rec.compile_time_s, run_time_s=rec.run_time_s)
     m = rec.metrics
     if rec.has_metrics:
         h = headline(m)

@@ -110,13 +110,15 @@ def share_plotly_js(out: Path) -> str:
 
 def run_task(spec: RunSpec, scenario, out_dir: str, formats: Sequence[str]) -> dict[str, Any]:
     """Simulate one run, save ``result.nc`` + ``metrics.json``, draw its figures, write its
-    viewer (:func:`_views`)."""
+    viewer (:func:`_views`). The kernels are compiled (or loaded) on a few steps first, so the
+    record holds the compile time and the run time apart."""
     from quadpayload.sim.simulation import simulate
 
     out = Path(out_dir)
     t0 = time.perf_counter()
     record: dict[str, Any] = {"run_id": spec.run_id, "figures": [], "problems": []}
     try:
+        compile_s = warm_up(scenario)
         result = simulate(scenario)
         ds = result.to_dataset()
         # a viewer of an earlier run must not stand beside this run's result
@@ -126,7 +128,9 @@ def run_task(spec: RunSpec, scenario, out_dir: str, formats: Sequence[str]) -> d
         record.update(status=ds.attrs["status"], message=ds.attrs["status_message"],
                       status_time_s=float(ds.attrs["status_time_s"]),
                       t_end_s=float(ds["time"].values[-1]) if ds.sizes["time"] else 0.0,
-                      wall_time_s=float(result.wall_time_s), metrics=metrics,
+                      wall_time_s=compile_s + float(result.wall_time_s),
+                      compile_time_s=compile_s, run_time_s=float(result.wall_time_s),
+                      metrics=metrics,
                       extras=extras(ds))
     except Exception as exc:
         record.update(status="error", message=f"{type(exc).__name__}: {exc}", metrics={},
