@@ -1,13 +1,17 @@
 """The report and a run's viewer as a reader sees them: headless Chromium (``tests/browser.py``,
 over the DevTools protocol) opens ``report.html`` and ``cable-nsmc/view.html`` of a short
-study; every image has loaded, the pages log no console error and throw nothing, and dragging
-the viewer's slider changes the scene (the quads' positions and the pixels of the 3D view).
+study; every image has loaded, the pages log no console error and throw nothing; the report
+opens on its key findings, a claim's link to its figure scrolls to that figure, a wide table
+scrolls sideways inside the page; dragging the viewer's slider changes the scene (the quads'
+positions and the pixels of the 3D view).
 
 Skipped, with the reason, only where no Chromium is installed (``.ci/run`` installs Debian's
 ``chromium``) or the DevTools client ``websocket-client`` (the ``test`` extra) is missing.
 """
 
 from __future__ import annotations
+
+import json
 
 import pytest
 from browser import Browser, find_browser
@@ -21,12 +25,14 @@ pytestmark = pytest.mark.skipif(
                                "(apt-get install -y chromium)")
 
 RUN = "cable-nsmc"
+# a run beyond the paper on the same compiled kernels: its claim is evaluated and linked
+CLAIMED = "cable-nsmc-tilt"
 
 
 @pytest.fixture(scope="module")
 def study(tmp_path_factory):
     out = tmp_path_factory.mktemp("browser") / "study"
-    reproduce(out, only=[RUN], t_final=2.0, jobs=1)
+    reproduce(out, only=[RUN, CLAIMED], t_final=2.0, jobs=1)
     return out
 
 
@@ -50,6 +56,60 @@ def test_report_images_load_without_console_errors(study, page):
                           "a.getAttribute('href'))")
     assert f"{RUN}/view.html" in links
     assert any(link.endswith(".pdf") for link in links)
+    assert page.errors() == []
+
+
+def test_report_opens_on_its_key_findings(study, page):
+    page.open((study / "report.html").as_uri())
+    box = page.evaluate(
+        "(() => { const b = document.getElementById('key-findings'); if (!b) return null; "
+        "const r = b.getBoundingClientRect(), s = getComputedStyle(b); return {top: r.top, "
+        "height: r.height, shown: s.display !== 'none' && s.visibility !== 'hidden', "
+        "screen: innerHeight, items: b.querySelectorAll('li').length, first: "
+        "!!(b.compareDocumentPosition(document.getElementById('contents')) & "
+        "Node.DOCUMENT_POSITION_FOLLOWING), text: b.innerText}; })()")
+    assert box is not None, "no key-findings box"
+    assert box["shown"] and box["height"] > 0 and box["items"] >= 2
+    assert 0 <= box["top"] < box["screen"] / 2        # on the first screen, near its top
+    assert box["first"]                                # before the table of contents
+    assert "Claims of the paper" in box["text"] and "not met" in box["text"]
+
+
+def test_a_claims_link_scrolls_to_its_figure(study, page):
+    page.open((study / "report.html").as_uri())
+    links = page.evaluate("Array.from(document.querySelectorAll('#key-findings a, "
+                          "tr[id^=\"claim-\"] a')).map(a => a.getAttribute('href'))"
+                          ".filter(h => h.startsWith('#figure-'))")
+    assert links, "no claim links a figure"
+    for href in set(links):     # each goes to a figure of the page whose image has loaded
+        assert page.evaluate(f"(() => {{ const f = document.getElementById('{href[1:]}'); "
+                             f"return !!f && f.tagName === 'FIGURE' && "
+                             f"f.querySelector('img').naturalWidth > 0; }})()"), href
+    href = links[0]
+    assert page.evaluate("scrollY") == 0
+    page.evaluate(f"document.querySelector('#key-findings a[href=\"{href}\"]').click()")
+    page.wait_until(f"location.hash === '{href}'")
+    where = page.evaluate(f"(() => {{ const r = document.getElementById('{href[1:]}')"
+                          f".getBoundingClientRect(); return {{top: r.top, y: scrollY, "
+                          f"screen: innerHeight}}; }})()")
+    assert where["y"] > 0 and -2 <= where["top"] < where["screen"] / 2, where
+
+
+def test_a_wide_table_scrolls_inside_the_page(study, page):
+    page.open((study / "report.html").as_uri())
+    sizes = page.evaluate(
+        "JSON.stringify({page: [document.documentElement.scrollWidth, "
+        "document.documentElement.clientWidth], boxes: Array.from(document.querySelectorAll("
+        "'.table-scroll')).map(c => [c.querySelector('tr').cells.length, c.scrollWidth, "
+        "c.clientWidth])})")
+    sizes = json.loads(sizes)
+    wide = [b for b in sizes["boxes"] if b[0] >= 15]   # the summary of the runs: 16 columns
+    assert wide and all(scroll > shown for _, scroll, shown in wide), sizes
+    assert sizes["page"][0] <= sizes["page"][1], sizes  # the page itself does not overflow
+    moved = page.evaluate("(() => { const c = Array.from(document.querySelectorAll("
+                          "'.table-scroll')).find(c => c.scrollWidth > c.clientWidth); "
+                          "c.scrollLeft = 200; return c.scrollLeft; })()")
+    assert moved > 0
     assert page.errors() == []
 
 

@@ -16,7 +16,7 @@ import re
 from pathlib import Path
 
 import pytest
-from html_checks import check_self_contained
+from html_checks import check_self_contained, markdown_links
 
 from quadpayload.study import render
 from quadpayload.study.claims import CLAIMS, STEADY_ERRORS, evaluate_claims, judge_stored_claims
@@ -24,6 +24,7 @@ from quadpayload.study.document import (
     BulletList,
     Document,
     Figure,
+    Findings,
     Paragraph,
     Section,
     Table,
@@ -330,3 +331,140 @@ def test_a_target_beyond_the_paper_is_met_or_not_met():
     row = evaluate_beyond(records)[0]
     assert row.verdict == "not met" and "tilt-nsmc 0.0200 m" in row.ours
     assert evaluate_beyond({})[0].verdict == "not evaluated"
+
+
+# --- links, wide tables, the key findings -----------------------------------------------------
+
+def _linked_document() -> Document:
+    wide = Table(tuple(f"c{k}" for k in range(12)), [tuple(str(k) for k in range(12))])
+    return Document("T", [Findings("Key findings", ["**one**: [the row](#claim-a) "
+                                                    "([figure](f/p.png))"])], [
+        Section("Claims", [Table(("claim", "figure"), [("a", "[f p](f/p.png)")],
+                                 row_ids=("claim-a",)),
+                           Paragraph("see `[not](f/p.png)` and [the PDF](f/p.pdf)")]),
+        Section("Numbers", [wide, Table(("a", "b"), [("1", "2")])]),
+        Section("Figures", [Figure("f/p.png", "cap")])])
+
+
+def test_a_link_goes_to_the_figure_in_html_and_to_its_file_in_markdown(tmp_path):
+    (tmp_path / "f").mkdir()
+    (tmp_path / "f" / "p.png").write_bytes(b"\x89PNG\r\n\x1a\nfake")
+    (tmp_path / "f" / "p.pdf").write_bytes(b"%PDF-")
+    doc = _linked_document()
+    page = render.html(doc, tmp_path, "t")
+    parsed = check_self_contained(page)          # every #link goes to an element
+    assert '<figure id="figure-p">' in page
+    assert parsed.anchors.count("#figure-p") == 2 and "#claim-a" in parsed.anchors
+    assert "<code>[not](f/p.png)</code>" in page  # no link inside code
+    assert '<a href="f/p.pdf">the PDF</a>' in page
+    md = render.markdown(doc)
+    assert "[f p](f/p.png)" in md and "> - **one**: the row ([figure](f/p.png))" in md
+    assert markdown_links(md, tmp_path) == ["f/p.png", "f/p.png", "f/p.pdf", "f/p.pdf"]
+
+
+def test_the_link_checks_fail_on_a_link_that_goes_nowhere(tmp_path):
+    doc = Document("T", [Paragraph("[gone](#nowhere)")], [Section("S")])
+    with pytest.raises(AssertionError, match="#nowhere"):
+        check_self_contained(render.html(doc, tmp_path, "t"))
+    with pytest.raises(AssertionError, match="no file"):
+        markdown_links("[missing](figures/x.png)", tmp_path)
+
+
+def test_wide_tables_scroll_in_a_box_of_their_own(tmp_path):
+    page = render.html(_linked_document(), tmp_path, "t")
+    assert page.count('<div class="table-scroll">') == 3
+    assert page.count('<table class="wide">') == 1 and page.count("<table>") == 2
+    css = page.split("<style>", 1)[1].split("</style>", 1)[0]
+    assert ".table-scroll{overflow-x:auto" in css
+    assert "table.wide th,table.wide td{white-space:nowrap}" in css
+
+
+def test_the_findings_box_comes_before_the_contents(tmp_path):
+    page = render.html(_linked_document(), tmp_path, "t")
+    assert page.index('<aside id="key-findings" class="findings">') < page.index(
+        '<nav id="contents">')
+    md = render.markdown(_linked_document())
+    assert md.startswith("# T\n\n> **Key findings**\n>\n> - ")
+
+
+def test_key_findings_count_the_verdicts_and_name_what_fails():
+    from quadpayload.study.beyond import TARGET_VERDICTS, TILT_P1, evaluate_beyond
+    from quadpayload.study.findings import key_findings
+
+    paper = evaluate_claims({"paper-smc-known": _record("paper-smc-known", [0.91] * 3,
+                                                        [0.27] * 3)})
+    beyond = evaluate_beyond({r: _tilt_record(r, 0.004) for r in TILT_P1})
+    box = key_findings(paper, beyond, {"smc-known-steady-errors": ["figures/a.png",
+                                                                   "figures/b.png"]},
+                       tuple(TARGET_VERDICTS.values()))
+    lines = box.items
+    assert lines[0] == ("**Claims of the paper (section 4)**: 0 reproduced, 1 partly "
+                        "reproduced, 0 differs, 4 not evaluated (of 5).")
+    steady = lines[1]
+    assert steady.startswith("**partly reproduced**: [SMC known: steady x errors")
+    assert "(#claim-smc-known-steady-errors)" in steady
+    assert "y: 0.27, 0.27, 0.27 m, not ~0, 0.5, 0.5 m" in steady      # the part that fails
+    assert "x: in the band" not in steady                                # not the one that holds
+    assert steady.endswith("([figure](figures/a.png))")
+    beyond_lines = [ln for ln in lines if "beyond the paper" in ln.lower()]
+    assert beyond_lines == ["**Targets beyond the paper (the project's)**: 1 met, 0 partly met, "
+                            "0 not met, 4 not evaluated (of 5)."]
+    assert "**met**: [tracking: tilt removes the structural offset" in lines[-1]
+    assert len(lines) == 4      # the claims not evaluated have no line of their own
+
+
+def _figured(run_id: str, *names: str) -> RunRecord:
+    rec = _record(run_id, [0.9] * 3)
+    rec.figures = [f"figures/{run_id}_{n}.{ext}" for n in names for ext in ("png", "pdf")]
+    return rec
+
+
+def test_a_claim_links_the_figures_of_the_runs_it_reads():
+    from quadpayload.study.claim_figures import claim_figure_paths, claim_figures
+    from quadpayload.study.claims import CHATTERING
+
+    records = {"paper-smc-known": _figured("paper-smc-known", "position_error", "inputs"),
+               "paper-nsmc": _figured("paper-nsmc", "position_error"),
+               "paper-smc-unknown": _figured("paper-smc-unknown", "inputs")}
+    assert claim_figure_paths(STEADY_ERRORS, records) == [
+        "figures/paper-smc-known_position_error.png", "figures/paper-nsmc_position_error.png"]
+    figures = claim_figures(CLAIMS, records)
+    assert "u4-peaks" in figures and CHATTERING.id in figures
+    assert figures["u4-peaks"] == ["figures/paper-smc-known_inputs.png",
+                                   "figures/paper-smc-unknown_inputs.png"]
+    table = claims_table(evaluate_claims(records, [STEADY_ERRORS]), figures=figures)
+    assert table.header[-1] == "figures"
+    assert table.rows[0][-1] == ("[paper-smc-known position error](figures/paper-smc-known_"
+                                 "position_error.png), [paper-nsmc position error](figures/"
+                                 "paper-nsmc_position_error.png)")
+
+
+def test_the_report_opens_on_its_findings_and_links_each_claim(tmp_path):
+    """A report from one run's record (its scenario, metrics of the pinned set, a figure): the
+    findings box under the title, each evaluated claim linking its figure, in Markdown to the
+    file and in HTML to the figure in the page; compile and run time in their own columns."""
+    from quadpayload.config.scenario import load_scenario, scenario_yaml
+    from quadpayload.study.report import write_report
+
+    metrics = json.loads((DATA / "metrics-pinned.json").read_text())["five-quads"]
+    rec = RunRecord("paper-smc-known", "paper", "SMC known", "paper-smc-known", {},
+                    status="completed", metrics=metrics,
+                    scenario_yaml=scenario_yaml(load_scenario("paper-smc-known")),
+                    figures=["figures/paper-smc-known_position_error.png"],
+                    wall_time_s=13.25, compile_time_s=12.5, run_time_s=0.75)
+    (tmp_path / "figures").mkdir()
+    (tmp_path / "figures" / "paper-smc-known_position_error.png").write_bytes(
+        b"\x89PNG\r\n\x1a\nfake")
+    (tmp_path / "figures" / "paper-smc-known_position_error.pdf").write_bytes(b"%PDF-")
+    write_report(tmp_path, [rec], {"comparison_figures": {}})
+    md = (tmp_path / "report.md").read_text()
+    assert md.index("> **Key findings**") < md.index("## Setup")
+    assert "[figure](figures/paper-smc-known_position_error.png)" in md
+    markdown_links(md, tmp_path)
+    page = check_self_contained((tmp_path / "report.html").read_text())
+    assert "#figure-paper-smc-known-position-error" in page.anchors
+    assert "#claim-smc-known-steady-errors" in page.anchors
+    summary = md.split("## Summary of the runs", 1)[1]
+    header = summary.split("\n")[2]
+    assert "| compile [s] | run [s] |" in header and "wall" not in header
+    assert "| 12.50 | 0.75 |" in summary

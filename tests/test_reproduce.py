@@ -22,7 +22,7 @@ from pathlib import Path
 
 import pytest
 import xarray as xr
-from html_checks import check_self_contained
+from html_checks import check_self_contained, markdown_links
 
 from quadpayload import cli
 from quadpayload.sim.store import load_result
@@ -218,7 +218,7 @@ def test_claims_table_has_one_row_per_spec_claim(study):
     out, _, _ = study
     md = (out / "report.md").read_text()
     header, rows = _table(md, "## Claims of the paper")
-    assert header == ["claim (section 4)", "paper", "ours", "verdict", "reason"]
+    assert header == ["claim (section 4)", "paper", "ours", "verdict", "reason", "figures"]
     assert len(rows) == len(PAPER_CLAIMS) == 5
     for row, key in zip(rows, PAPER_CLAIMS, strict=True):
         assert key in row[0]
@@ -295,6 +295,7 @@ def test_html_links_resolve_and_figures_are_embedded(study):
     assert sum(link.endswith(".pdf") for link in parsed.files) == len(parsed.images) - 1
     for link in parsed.files:
         assert (out / link).is_file(), link
+    markdown_links((out / "report.md").read_text(), out)   # report.md's links go to files
 
 
 def test_claims_json_gives_the_report_s_verdicts_again(study):
@@ -304,7 +305,7 @@ def test_claims_json_gives_the_report_s_verdicts_again(study):
     assert len(stored) == len(rows)
     for claim, row in zip(stored, rows, strict=True):
         cells = [c.replace("\\|", "|") for c in row]
-        assert cells == [claim.claim, claim.paper, claim.ours, claim.verdict, claim.reason]
+        assert cells[:5] == [claim.claim, claim.paper, claim.ours, claim.verdict, claim.reason]
 
 
 def test_diverged_run_is_reported_not_fatal(study):

@@ -16,6 +16,7 @@ import io
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+from quadpayload.study.claim_figures import claim_figures
 from quadpayload.study.document import Paragraph, Section, claims_table, status_tone, toned_table
 from quadpayload.study.records import RunRecord
 from quadpayload.study.summary import fmt
@@ -331,7 +332,8 @@ def beyond_sections(records: Sequence[RunRecord]) -> list[Section]:
                   "estimates the external force (network.mode: residual), integral sliding "
                   "surfaces (surface: integral) and super-twisting switching. The targets are "
                   "the project's, not the paper's."),
-        claims_table(evaluate_beyond(by_id), headings=CLAIM_HEADINGS),
+        claims_table(evaluate_beyond(by_id), headings=CLAIM_HEADINGS,
+                     figures=claim_figures(BEYOND_CLAIMS, by_id)),
         Paragraph("Every controller on P1 and P2 (worst quad per column; steady = mean over "
                   "the last 20 s; the payload columns are the norm of the payload's position "
                   "error, P2 only; TV = total variation per second after 20 s). "

@@ -1,10 +1,13 @@
 """The report as data: a :class:`Document` of nested :class:`Section` s (each with a unique
 anchor), holding blocks — :class:`Paragraph`, :class:`BulletList`, :class:`Table` (cells may
 carry a tone: a verdict's colour in HTML), :class:`Figure`, :class:`Links` (to files of the
-study folder) — and the claims table
+study folder), :class:`Findings` (the boxed key findings) — and the claims table
 (:func:`claims_table`). :mod:`quadpayload.study.render` turns it into Markdown and HTML.
 
-Text may hold two inline marks, ```code``` and ``**strong**``; everything else is plain text.
+Text may hold three inline marks, ```code```, ``**strong**`` and ``[text](target)``, a link:
+to a file of the study folder (a figure of the document is linked where the page shows it, in
+HTML) or to an anchor ``#id`` of the HTML page (plain text in Markdown); everything else is
+plain text.
 """
 
 from __future__ import annotations
@@ -19,6 +22,13 @@ from quadpayload.study.verdicts import ClaimResult
 
 # tones of a table cell (the HTML colours them)
 GOOD, PARTLY, BAD = "good", "partly", "bad"
+# a table of more columns than this is wide: its cells do not wrap, and in HTML it scrolls
+WIDE_COLUMNS = 10
+
+
+def link(text: str, target: str) -> str:
+    """The inline mark of a link (see the module docstring)."""
+    return f"[{text}]({target})"
 
 
 @dataclass(frozen=True)
@@ -56,6 +66,11 @@ class Table:
                                  f"{len(self.header)}")
         if not self.tones:
             object.__setattr__(self, "tones", tuple(("",) * len(r) for r in self.rows))
+
+    @property
+    def wide(self) -> bool:
+        """More than :data:`WIDE_COLUMNS` columns: cells on one line, scrolled sideways."""
+        return len(self.header) > WIDE_COLUMNS
 
     def cells(self) -> Iterator[tuple[str, tuple[tuple[str, str], ...]]]:
         """(row id, ((text, tone), ...)) per row, for the templates."""
@@ -101,6 +116,11 @@ class Figure:
     kind: ClassVar[str] = "figure"
 
     @property
+    def anchor(self) -> str:
+        """The figure's anchor in the HTML page (from its file name)."""
+        return figure_anchor(self.path)
+
+    @property
     def pdf(self) -> str | None:
         """The PDF of the same figure (None for an animation, which has none)."""
         p = PurePosixPath(self.path)
@@ -123,7 +143,25 @@ class Links:
                 raise ValueError(f"{path!r}: a link goes to a file inside the study folder")
 
 
-Block = Paragraph | BulletList | Table | Figure | Links
+def figure_anchor(path: str) -> str:
+    """The anchor of the figure ``path`` in the HTML page: ``figure-`` and its name's slug."""
+    return "figure-" + slug(PurePosixPath(path).stem)
+
+
+@dataclass(frozen=True)
+class Findings:
+    """The key findings: a titled box of one line per finding (``id="key-findings"`` in
+    HTML, a quoted block in Markdown)."""
+
+    title: str
+    items: tuple[str, ...]
+    kind: ClassVar[str] = "findings"
+
+    def __post_init__(self):
+        object.__setattr__(self, "items", tuple(str(i) for i in self.items))
+
+
+Block = Paragraph | BulletList | Table | Figure | Links | Findings
 
 
 @dataclass
@@ -176,15 +214,32 @@ class Document:
 
 
 CLAIM_COLUMNS = {"claim": "claim (section 4)", "paper": "paper", "ours": "ours",
-                 "verdict": "verdict", "reason": "reason"}
+                 "verdict": "verdict", "reason": "reason", "figure": "figures"}
+
+
+def claim_anchor(claim_id: str) -> str:
+    """The anchor of a claim's row in the HTML page."""
+    return f"claim-{claim_id}"
+
+
+def figure_link(path: str) -> str:
+    """A link to the figure ``path`` named after it: ``figures/a-b_inputs.png`` reads
+    "a-b inputs"."""
+    return link(PurePosixPath(path).stem.replace("_", " "), path)
 
 
 def claims_table(results: Sequence[ClaimResult],
                  columns: Sequence[str] = ("claim", "paper", "ours", "verdict", "reason"),
-                 headings: Mapping[str, str] = CLAIM_COLUMNS) -> Table:
-    """The claims table: one row per claim (anchor ``claim-<id>``), the verdicts toned."""
+                 headings: Mapping[str, str] = CLAIM_COLUMNS,
+                 figures: Mapping[str, Sequence[str]] | None = None) -> Table:
+    """The claims table: one row per claim (anchor ``claim-<id>``), the verdicts toned; with
+    ``figures`` (claim id -> figure paths) a last column links each claim to its figures."""
     header = [headings.get(c, c) for c in columns]
     rows = [[getattr(r, c) for c in columns] for r in results]
+    if figures is not None:
+        header.append(headings.get("figure", "figure"))
+        for row, r in zip(rows, results, strict=True):
+            row.append(", ".join(figure_link(p) for p in figures.get(r.id, ())) or "-")
     tone_of = {headings.get("verdict", "verdict"): verdict_tone}
     return toned_table(header, rows, tone_of,
-                       row_ids=tuple(f"claim-{r.id}" for r in results))
+                       row_ids=tuple(claim_anchor(r.id) for r in results))

@@ -1,8 +1,9 @@
 """A :class:`~quadpayload.study.document.Document` as Markdown and as one self-contained HTML
 page, through the Jinja2 templates of ``study/templates`` (HTML autoescaped; figures embedded
-as base64 ``data:`` URIs, the style inline, nothing loaded from outside the page; links go to
-files of the study folder: a figure's PDF, a run's viewer), and the
-marked blocks of a text file (README, docs) that a generator owns.
+as base64 ``data:`` URIs, each with its anchor, the style inline, nothing loaded from outside
+the page; links go to anchors of the page, to the figures shown in it, or to files of the study
+folder: a figure's PDF, a run's viewer; wide tables scroll sideways in a box of their own), and
+the marked blocks of a text file (README, docs) that a generator owns.
 
 Templates: ``report.md.j2`` / ``report.html.j2`` (a document), ``blocks.md.j2`` /
 ``blocks.html.j2`` (one block each), ``fragment.md.j2`` (blocks outside a document).
@@ -14,26 +15,49 @@ import base64
 import functools
 import re
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
 import jinja2
 from markupsafe import Markup, escape
 
-from quadpayload.study.document import Block, Document
+from quadpayload.study.document import Block, Document, figure_anchor
+
+# the inline marks: a code span (its text taken as it is), a link [text](target)
+_CODE = re.compile(r"(`[^`]+`)")
+_LINK = re.compile(r"\[([^\[\]]+)\]\((#[A-Za-z0-9_-]+|[A-Za-z0-9_][A-Za-z0-9_./-]*)\)")
+
+
+def _md_text(text: object) -> str:
+    """Text for Markdown: a link to an anchor of the HTML page becomes its text (Markdown
+    has no such anchors); links to files stay."""
+    # split() puts the code spans at the odd places
+    return "".join(p if k % 2 else _LINK.sub(lambda m: m[1] if m[2].startswith("#") else m[0], p)
+                   for k, p in enumerate(_CODE.split(str(text))))
 
 
 def _md_cell(text: object) -> str:
     """A table cell's text for Markdown: ``|`` escaped, on one line."""
-    return str(text).replace("|", "\\|").replace("\n", " ")
+    return _md_text(text).replace("|", "\\|").replace("\n", " ")
 
 
-def _inline_html(text: object) -> Markup:
-    """Text with its inline marks (```code```, ``**strong**``) as HTML, everything escaped."""
-    out = str(escape(str(text)))
-    out = re.sub(r"`([^`]+)`", r"<code>\1</code>", out)
-    out = re.sub(r"\*\*([^*]+)\*\*", r"<strong>\1</strong>", out)
-    return Markup(out)
+def _inline_html(text: object, figures: Mapping[str, object] | None = None) -> Markup:
+    """Text with its inline marks (```code```, ``**strong**``, ``[text](target)``) as HTML,
+    everything escaped; a link to one of ``figures`` (paths of the figures the page shows)
+    goes to that figure's anchor."""
+    def a(m: re.Match) -> str:
+        href = f"#{figure_anchor(m[2])}" if figures and m[2] in figures else m[2]
+        return f'<a href="{href}">{m[1]}</a>'
+
+    out = []
+    for k, part in enumerate(_CODE.split(str(text))):
+        if k % 2:
+            out.append(f"<code>{escape(part[1:-1])}</code>")
+            continue
+        part = str(escape(part))
+        part = re.sub(r"\*\*([^*]+)\*\*", r"<strong>\1</strong>", part)
+        out.append(_LINK.sub(a, part))
+    return Markup("".join(out))
 
 
 @functools.cache
@@ -45,6 +69,7 @@ def environment() -> jinja2.Environment:
                                             default_for_string=False, default=False),
         undefined=jinja2.StrictUndefined, keep_trailing_newline=True)
     env.filters["md_cell"] = _md_cell
+    env.filters["md_text"] = _md_text
     env.filters["inline"] = _inline_html
     return env
 

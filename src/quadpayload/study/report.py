@@ -4,7 +4,8 @@ runs' records and metrics, and the files it is written to: ``summary.csv``, ``cl
 
 Nothing here is a number typed in by hand: every "ours" is taken from a run's ``metrics.json``
 (``metrics.compute_metrics``) or from its resolved scenario, every verdict is given by the
-claims' rules (:mod:`quadpayload.study.claims`), and the errata are those of
+claims' rules (:mod:`quadpayload.study.claims`), the key findings at the top are drawn from
+those verdicts (:mod:`quadpayload.study.findings`), and the errata are those of
 :mod:`quadpayload.study.errata`, so a change of the model or of the controllers changes the
 report.
 """
@@ -18,8 +19,16 @@ from typing import Any
 
 from quadpayload.sim.store import atomic_write
 from quadpayload.study import render
-from quadpayload.study.beyond import beyond_sections, comparison_csv_text, comparison_rows
-from quadpayload.study.claims import evaluate_claims
+from quadpayload.study.beyond import (
+    BEYOND_CLAIMS,
+    TARGET_VERDICTS,
+    beyond_sections,
+    comparison_csv_text,
+    comparison_rows,
+    evaluate_beyond,
+)
+from quadpayload.study.claim_figures import claim_figures
+from quadpayload.study.claims import CLAIMS, evaluate_claims
 from quadpayload.study.document import (
     BulletList,
     Document,
@@ -34,6 +43,7 @@ from quadpayload.study.document import (
     verdict_tone,
 )
 from quadpayload.study.errata import BY_ID, ERRATA_HEADER, TYPOS, errata_rows
+from quadpayload.study.findings import key_findings
 from quadpayload.study.records import RunRecord, overrides_text
 from quadpayload.study.summary import fmt, summary_csv_text, summary_rows, tv_max
 from quadpayload.study.verdicts import ClaimResult, claims_json
@@ -122,12 +132,13 @@ def _resolutions() -> Section:
         BulletList(TYPOS)])
 
 
-def _claims(claims: Sequence[ClaimResult]) -> Section:
+def _claims(claims: Sequence[ClaimResult], figures: dict[str, list[str]]) -> Section:
     return Section("Claims of the paper", [
-        claims_table(claims),
+        claims_table(claims, figures=figures),
         Paragraph("Verdicts: **reproduced** when every part of the claim holds within the "
                   "tolerance stated in the reason, **partly reproduced** when some parts hold, "
-                  "**differs** when none does. `claims.json` holds every row with the numbers "
+                  "**differs** when none does. The last column links the figures of the "
+                  "numbers each claim reads. `claims.json` holds every row with the numbers "
                   "it was judged from.")])
 
 
@@ -143,14 +154,18 @@ def _summary(records: list[RunRecord]) -> Section:
                      fmt(row["rms_ex_m"]), fmt(row["rms_ey_m"]), fmt(row["rms_ez_m"]),
                      fmt(row["peak_u1"], 1), fmt(row["steady_u1"], 2), fmt(row["peak_u4"], 2),
                      fmt(tv_max(row), 1), fmt(row["min_quad_distance_m"], 2),
-                     fmt(row["min_quad_payload_distance_m"], 2), fmt(row["wall_time_s"], 2)])
+                     fmt(row["min_quad_payload_distance_m"], 2), fmt(row["compile_time_s"], 2),
+                     fmt(row["run_time_s"], 2)])
     header = ["run", "status", "|e_x| ss [m]", "|e_y| ss [m]", "|e_z| ss [m]", "RMS e_x [m]",
               "RMS e_y [m]", "RMS e_z [m]", "peak u1 [N]", "steady u1 [N]", "peak u4 [N m]",
-              "TV u1..u3 [N/s]", "min quad-quad [m]", "min quad-payload [m]", "wall [s]"]
+              "TV u1..u3 [N/s]", "min quad-quad [m]", "min quad-payload [m]", "compile [s]",
+              "run [s]"]
     return Section("Summary of the runs", [
         toned_table(header, rows, {"status": status_tone}),
         Paragraph("Worst quad per column; steady = mean over the last 20 s; TV = total "
-                  "variation per second after 20 s (chattering). All columns, the "
+                  "variation per second after 20 s (chattering); compile = compiling the "
+                  "run's kernels or loading them from the cache (nothing when its worker has "
+                  "them already), run = the simulation itself. All columns, the "
                   "high-frequency shares and cable tensions are in `summary.csv`.")])
 
 
@@ -356,22 +371,26 @@ def _stem(path: str) -> str:
 
 def build_report(records: list[RunRecord], meta: dict[str, Any],
                  claims: Sequence[ClaimResult] | None = None) -> Document:
-    """The report: setup, resolutions, claims, summary, safety, identifiability, paper-literal
-    variants (when run), field conditions (when run), animation and viewers, figures.
-    ``claims`` default: evaluated from ``records``."""
+    """The report: the key findings, setup, resolutions, claims, summary, safety,
+    identifiability, paper-literal variants (when run), field conditions (when run), beyond the
+    paper, animation and viewers, figures. ``claims`` default: evaluated from ``records``."""
     by_id = {r.run_id: r for r in records}
     if claims is None:
         claims = evaluate_claims(by_id)
+    figures = claim_figures((*CLAIMS, *BEYOND_CLAIMS), by_id)
+    beyond = evaluate_beyond(by_id) if any(r.group == "beyond" for r in records) else []
+    findings = key_findings(claims, beyond, figures, tuple(TARGET_VERDICTS.values()))
     intro = Paragraph("Paper: \"Design of a neuro-sliding mode controller for interconnected "
                       "quadrotor UAVs carrying a suspended payload\", section 4, simulated with "
                       "the resolutions of docs/errata.md. Every number below is computed "
                       "from the runs in this folder (`<run>/metrics.json`, `summary.csv`); the "
                       "paper's values are quoted from its text.")
-    sections = [_setup(records, meta), _resolutions(), _claims(claims), _summary(records),
+    sections = [_setup(records, meta), _resolutions(), _claims(claims, figures),
+                _summary(records),
                 *_safety(records), *_identifiability(records), *_literal(records, by_id),
                 *_field(records), *beyond_sections(records), *_views(records),
                 _figures(records, meta)]
-    return Document(TITLE, [intro], sections)
+    return Document(TITLE, [intro, findings], sections)
 
 
 def _write_text(path: Path, text: str) -> Path:
