@@ -22,7 +22,7 @@ from pathlib import Path
 
 import pytest
 import xarray as xr
-from html_checks import check_self_contained
+from html_checks import check_self_contained, markdown_links
 
 from quadpayload import cli
 from quadpayload.sim.store import load_result
@@ -205,8 +205,12 @@ def test_summary_csv_one_row_per_run(study):
         assert float(r["min_quad_distance_m"]) == pytest.approx(
             metrics["min_quad_distance_m"], rel=1e-5)
         for col in ("rms_ez_m", "peak_u1", "steady_mean_u1", "tv_u2_per_s", "hf_u2_share",
-                    "wall_time_s", "negative_thrust_share", "rotor_out_of_range_share"):
+                    "wall_time_s", "compile_time_s", "run_time_s", "negative_thrust_share",
+                    "rotor_out_of_range_share"):
             assert r[col] != "", (r["run"], col)
+        # the wall time is the compilation (or loading from the cache) and the run, apart
+        assert float(r["wall_time_s"]) == pytest.approx(
+            float(r["compile_time_s"]) + float(r["run_time_s"]), rel=1e-4)
     cable = next(r for r in rows if r["run"] == "cable-nsmc")
     assert float(cable["min_quad_payload_distance_m"]) > 0.0 and cable["max_tension_n"]
     # the NSMC on P2 asks for a pull (u1 about -6.4 N near 0.5 s) that ideal actuators apply
@@ -222,7 +226,7 @@ def test_claims_table_has_one_row_per_spec_claim(study):
     out, _, _ = study
     md = (out / "report.md").read_text()
     header, rows = _table(md, "## Claims of the paper")
-    assert header == ["claim (section 4)", "paper", "ours", "verdict", "reason"]
+    assert header == ["claim (section 4)", "paper", "ours", "verdict", "reason", "figures"]
     assert len(rows) == len(PAPER_CLAIMS) == 5
     for row, key in zip(rows, PAPER_CLAIMS, strict=True):
         assert key in row[0]
@@ -299,6 +303,7 @@ def test_html_links_resolve_and_figures_are_embedded(study):
     assert sum(link.endswith(".pdf") for link in parsed.files) == len(parsed.images) - 1
     for link in parsed.files:
         assert (out / link).is_file(), link
+    markdown_links((out / "report.md").read_text(), out)   # report.md's links go to files
 
 
 def test_claims_json_gives_the_report_s_verdicts_again(study):
@@ -308,7 +313,7 @@ def test_claims_json_gives_the_report_s_verdicts_again(study):
     assert len(stored) == len(rows)
     for claim, row in zip(stored, rows, strict=True):
         cells = [c.replace("\\|", "|") for c in row]
-        assert cells == [claim.claim, claim.paper, claim.ours, claim.verdict, claim.reason]
+        assert cells[:5] == [claim.claim, claim.paper, claim.ours, claim.verdict, claim.reason]
 
 
 def test_diverged_run_is_reported_not_fatal(study):
@@ -378,13 +383,17 @@ def test_a_failing_run_is_reported_with_status_error(tmp_path, monkeypatch):
 # --- the numbers of the study against a stored reference ------------------------------------
 
 REFERENCE = Path(__file__).parent / "data"
-NOT_COMPARED = {"wall_time_s"}   # machine-dependent
+NOT_COMPARED = {"wall_time_s", "compile_time_s", "run_time_s"}   # machine-dependent
 
 
 def _same_table(got: list[dict[str, str]], ref: list[dict[str, str]]) -> None:
-    """Same columns and rows; numbers equal to the precision summary.csv prints them (6
-    significant digits, so a relative 1e-5), text equal."""
-    assert [list(r) for r in got] == [list(r) for r in ref]
+    """Same columns (the machine-dependent ones aside) and rows; numbers equal to the
+    precision summary.csv prints them (6 significant digits, so a relative 1e-5), text
+    equal."""
+    def compared(row):
+        return [k for k in row if k not in NOT_COMPARED]
+
+    assert [compared(r) for r in got] == [compared(r) for r in ref]
     for g, r in zip(got, ref, strict=True):
         for key in r:
             if key in NOT_COMPARED:

@@ -16,6 +16,7 @@ import io
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+from quadpayload.study.claim_figures import claim_figures
 from quadpayload.study.document import Paragraph, Section, claims_table, toned_table
 from quadpayload.study.records import RunRecord
 from quadpayload.study.summary import (
@@ -365,13 +366,8 @@ def beyond_sections(records: Sequence[RunRecord]) -> list[Section]:
                   "estimates the external force (network.mode: residual), integral sliding "
                   "surfaces (surface: integral) and super-twisting switching. The targets are "
                   "the project's, not the paper's."),
-        claims_table(evaluate_beyond(by_id), headings=CLAIM_HEADINGS),
-        Paragraph("Every controller on P1 and P2 (worst quad per column; mean = the signed "
-                  "mean over the last 20 s, none for a run that does not settle; the payload "
-                  "columns are the norm of the payload's position error, P2 only; TV = total "
-                  "variation per second after 20 s; rotor demand = the share of samples in "
-                  "which the commanded thrust is negative or a rotor force that eq. 2 needs "
-                  "is outside [0, f_max], applied as asked by the ideal actuators). "
+from quadpayload.study.claim_figures import claim_figures
+from quadpayload.study.document import Paragraph, Section, claims_table, toned_table
                   "`comparison.csv` holds the same table."),
         comparison_table(comparison_rows(records)), *_carrying_figure(by_id)])]
 

@@ -14,7 +14,8 @@ from quadpayload.study.records import RunRecord, overrides_text
 
 SUMMARY_COLUMNS = [
     "run", "group", "scenario", "overrides", "plant", "controller", "status", "status_message",
-    "status_time_s", "t_end_s", "wall_time_s", "verdict", "verdict_reason",
+    "status_time_s", "t_end_s", "wall_time_s", "compile_time_s", "run_time_s", "verdict",
+    "verdict_reason",
     "steady_ex_m", "steady_ey_m", "steady_ez_m", "rms_ex_m", "rms_ey_m", "rms_ez_m",
     "peak_u1", "peak_u2", "peak_u3", "peak_u4",
     "steady_mean_u1", "steady_mean_u2", "steady_mean_u3", "steady_mean_u4",
@@ -33,7 +34,9 @@ FEASIBILITY_COLUMNS = ("actuators", "negative_thrust_share", "min_thrust_n",
                        "rotor_out_of_range_share", "min_rotor_demand_n", "max_rotor_demand_n")
 SUMMARY_UNITS = {
     "status_time_s": "time of divergence [s]", "t_end_s": "last logged time [s]",
-    "wall_time_s": "simulation wall time [s]",
+    "wall_time_s": "simulation wall time, compilation included [s]",
+    "compile_time_s": "compiling the run's kernels or loading them from the cache [s]",
+    "run_time_s": "the simulation without compilation [s]",
     "steady_e": "worst quad's |mean error| over the last 20 s [m]",
     "rms_e": "worst quad's RMS error over the run [m]",
     "peak_u": "worst quad's peak |u| [N; u4 N m]",
@@ -80,7 +83,8 @@ def summary_row(rec: RunRecord) -> dict[str, Any]:
                status=rec.status, status_message=rec.message,
                status_time_s=None if rec.completed or not math.isfinite(rec.status_time_s)
                else rec.status_time_s,
-               t_end_s=rec.t_end_s, wall_time_s=rec.wall_time_s)
+               t_end_s=rec.t_end_s, wall_time_s=rec.wall_time_s,
+               compile_time_s=rec.compile_time_s, run_time_s=rec.run_time_s)
     m = rec.metrics
     row["verdict"], row["verdict_reason"] = run_verdict(rec)
     if rec.has_metrics:
