@@ -9,13 +9,12 @@ import numpy as np
 import pytest
 
 from quadpayload import load_scenario, simulate
-from quadpayload.sim.metrics import compute_metrics, safety_distance
+from quadpayload.sim.metrics import compute_metrics, feasibility_text, safety_distance
 from quadpayload.study.records import RunRecord
 from quadpayload.study.summary import (
     NOT_SETTLED,
     SETTLED,
     STEADY_COLUMNS,
-    feasibility_text,
     run_verdict,
     summary_row,
 )
@@ -168,3 +167,32 @@ def test_the_docs_table_of_runs_is_current_and_labels_the_limit_cycle():
     assert cells[1].startswith("not settled: limit cycle") and cells[2:5] == ["n/a"] * 3
     geometric = next(line for line in table.splitlines() if line.startswith("| cable-geometric"))
     assert "rotor outside [0, f_max]" in geometric and "ideal actuators" in geometric
+
+
+def test_the_inputs_figure_marks_where_the_rotors_are_asked_too_much():
+    # the synthetic u1 swings 10 +- 50 N: negative in every other sample, so the red band runs
+    # along the u1 panels and the subtitle says how often; inputs within [0, f_max] get none
+    from matplotlib.collections import PolyCollection
+    from synthetic_runs import synthetic_run
+
+    from quadpayload.viz.run_figures import inputs
+    from quadpayload.viz.style import SAFETY_COLOR
+
+    def bands(fig):
+        first_row = fig.axes[:2]
+        return [c for ax in first_row for c in ax.collections
+                if isinstance(c, PolyCollection)
+                and np.allclose(c.get_facecolor()[0][:3], _rgb(SAFETY_COLOR))]
+
+    ds = synthetic_run()
+    fig = inputs(ds)
+    assert len(bands(fig)) == 2                       # transient and whole-run columns
+    text = " ".join(t.get_text() for t in fig.texts)
+    assert "rotor demand (red band): u1 < 0 in 50 %" in text and "ideal actuators" in text
+    calm = ds.copy(deep=True)
+    calm["u"].values[:] = [10.8, 0.0, 0.0, 0.0]
+    assert bands(inputs(calm)) == []
+
+
+def _rgb(hex_color: str) -> tuple[float, float, float]:
+    return tuple(int(hex_color[k:k + 2], 16) / 255 for k in (1, 3, 5))

@@ -99,7 +99,7 @@ def verdict_lines(metrics: dict[str, Any]) -> list[str]:
                      f"values)")
     f = metrics.get("feasibility")
     if f and not f["feasible"]:
-        from quadpayload.study.summary import feasibility_text
+        from quadpayload.sim.metrics import feasibility_text
 
         lines.append(f"demand     {feasibility_text(f)}")
     return lines

@@ -182,7 +182,7 @@ def rotor_metric_arrays(rotor_force: np.ndarray, rotor_saturated: np.ndarray
             "peak_rotor_force_n": rotor_force.max(axis=(0, 2))}
 
 
-def _outside(rotor_demand: np.ndarray, f_max: float) -> np.ndarray:
+def demand_outside(rotor_demand: np.ndarray, f_max: float) -> np.ndarray:
     """(T, N): True where a quad's demanded rotor force (T, N, 4) leaves [0, f_max]."""
     return ((rotor_demand < 0.0) | (rotor_demand > f_max)).any(axis=2)
 
@@ -194,7 +194,7 @@ def feasibility_arrays(commanded: np.ndarray, rotor_demand: np.ndarray, f_max: f
     eq. 2 needs for them, ``f_max`` [N] one rotor's limit. The share of samples with u1 < 0 (a
     rotor cannot pull) and the smallest u1; the share with a demanded rotor force outside
     [0, f_max] and the smallest and largest demand."""
-    outside = _outside(rotor_demand, f_max)
+    outside = demand_outside(rotor_demand, f_max)
     return {"negative_thrust_share": (commanded[:, :, 0] < 0.0).mean(axis=0),
             "min_thrust_n": commanded[:, :, 0].min(axis=0),
             "rotor_out_of_range_share": outside.mean(axis=0),
@@ -209,7 +209,7 @@ def feasibility_block(commanded: np.ndarray, rotor_demand: np.ndarray, f_max: fl
     names the run's actuator model: with ``ideal`` the plant takes the inputs as commanded,
     negative thrust included."""
     negative = commanded[:, :, 0] < 0.0
-    outside = _outside(rotor_demand, f_max)
+    outside = demand_outside(rotor_demand, f_max)
     return {"actuators": actuators, "f_max_n": float(f_max),
             "negative_thrust_share": float(negative.any(axis=1).mean()),
             "min_thrust_n": float(commanded[:, :, 0].min()),
@@ -217,6 +217,35 @@ def feasibility_block(commanded: np.ndarray, rotor_demand: np.ndarray, f_max: fl
             "min_rotor_demand_n": float(rotor_demand.min()),
             "max_rotor_demand_n": float(rotor_demand.max()),
             "feasible": not bool(outside.any() or negative.any())}
+
+
+def percent(share: float) -> str:
+    """A share as a percentage with two significant digits, whole numbers from 10 % (and never
+    a rounded 100 for a share below 1)."""
+    p = 100.0 * share
+    if p < 10.0:
+        return f"{p:.2g}"
+    return f"{p:.0f}" if p < 99.5 or share == 1.0 else f"{min(p, 99.9):.1f}"
+
+
+def feasibility_text(row: dict) -> str:
+    """A table cell for what the controller asked of the rotors: "ok", or the share of samples
+    and the worst value where the thrust is negative or a rotor force leaves [0, f_max]; with
+    ``ideal`` actuators, "(applied as asked)" since the plant takes the inputs regardless."""
+    share, rotor = row.get("negative_thrust_share"), row.get("rotor_out_of_range_share")
+    if share is None or rotor is None:
+        return "n/a"
+    parts = []
+    if share > 0.0:
+        parts.append(f"u1 < 0 in {percent(share)} % (min {row['min_thrust_n']:.3g} N)")
+    if rotor > 0.0:
+        worst = row["min_rotor_demand_n"] if row["min_rotor_demand_n"] < 0.0 \
+            else row["max_rotor_demand_n"]
+        parts.append(f"rotor outside [0, f_max] in {percent(rotor)} % (worst {worst:.3g} N)")
+    if not parts:
+        return "ok"
+    note = " (applied as asked: ideal actuators)" if row.get("actuators") == "ideal" else ""
+    return "; ".join(parts) + note
 
 
 # a run settles when, over its steady window, no quad's position error moves by more than this

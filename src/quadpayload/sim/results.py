@@ -180,19 +180,10 @@ class Result:
 
     def rotor_demand(self) -> tuple[np.ndarray, np.ndarray, float]:
         """What the controller asked for: its inputs (T, N, 4) (``u_cmd`` where the actuators
-        log it, else ``u``), the rotor forces (T, N, 4) [N] that eq. 2 needs for them
-        (:func:`~quadpayload.core.plants.quadrotor.rotor_forces`) and one rotor's limit f_max
-        [N] of the frame (:func:`~quadpayload.core.actuators.rotors.force_limit`, which with
-        ideal actuators is the limit rotors of ``actuators.thrust_to_weight`` would have)."""
-        from quadpayload.core.actuators.rotors import force_limit
-        from quadpayload.core.plants.quadrotor import rotor_forces
-
+        log it, else ``u``), with :func:`rotor_demand`'s rotor forces and limit."""
         logged = {d.name for d, _ in self.columns}
         commanded = self.logged("u_cmd" if "u_cmd" in logged else "u")
-        q = self.scenario.quadrotor
-        ratio = _Ratio(b_over_d=float(q.lift_coefficient / q.moment_factor))
-        demand = np.stack(rotor_forces.py_func(np.moveaxis(commanded, 2, 0), ratio), axis=2)
-        return commanded, demand, force_limit(self.scenario)
+        return (commanded, *rotor_demand(self.scenario, commanded))
 
     @property
     def faults(self) -> list[dict]:
@@ -209,6 +200,20 @@ class Result:
         text = metrics_text(self.metrics() if metrics is None else metrics)
         return write_run_folder(Path(out_dir), lambda p: write_netcdf(p, data, coords, attrs),
                                 text)
+
+
+def rotor_demand(scenario: Scenario, commanded: np.ndarray) -> tuple[np.ndarray, float]:
+    """The rotor forces (T, N, 4) [N] that eq. 2 needs for the inputs ``commanded`` (T, N, 4)
+    (:func:`~quadpayload.core.plants.quadrotor.rotor_forces`) and one rotor's limit f_max [N]
+    of the frame (:func:`~quadpayload.core.actuators.rotors.force_limit`, which with ideal
+    actuators is the limit rotors of ``actuators.thrust_to_weight`` would have)."""
+    from quadpayload.core.actuators.rotors import force_limit
+    from quadpayload.core.plants.quadrotor import rotor_forces
+
+    q = scenario.quadrotor
+    ratio = _Ratio(b_over_d=float(q.lift_coefficient / q.moment_factor))
+    demand = np.stack(rotor_forces.py_func(np.moveaxis(commanded, 2, 0), ratio), axis=2)
+    return demand, force_limit(scenario)
 
 
 def to_dataset(r: Result):

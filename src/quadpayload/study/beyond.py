@@ -16,13 +16,13 @@ import io
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+from quadpayload.sim.metrics import feasibility_text
 from quadpayload.study.claim_figures import claim_figures
 from quadpayload.study.document import Paragraph, Section, claims_table, toned_table
 from quadpayload.study.records import RunRecord
 from quadpayload.study.summary import (
     FEASIBILITY_COLUMNS,
     NOT_SETTLED,
-    feasibility_text,
     fmt,
     run_verdict,
     verdict_text,
@@ -366,8 +366,14 @@ def beyond_sections(records: Sequence[RunRecord]) -> list[Section]:
                   "estimates the external force (network.mode: residual), integral sliding "
                   "surfaces (surface: integral) and super-twisting switching. The targets are "
                   "the project's, not the paper's."),
-from quadpayload.study.claim_figures import claim_figures
-from quadpayload.study.document import Paragraph, Section, claims_table, toned_table
+        claims_table(evaluate_beyond(by_id), headings=CLAIM_HEADINGS,
+                     figures=claim_figures(BEYOND_CLAIMS, by_id)),
+        Paragraph("Every controller on P1 and P2 (worst quad per column; mean = the signed "
+                  "mean over the last 20 s, none for a run that does not settle; the payload "
+                  "columns are the norm of the payload's position error, P2 only; TV = total "
+                  "variation per second after 20 s; rotor demand = the share of samples in "
+                  "which the commanded thrust is negative or a rotor force that eq. 2 needs "
+                  "is outside [0, f_max], applied as asked by the ideal actuators). "
                   "`comparison.csv` holds the same table."),
         comparison_table(comparison_rows(records)), *_carrying_figure(by_id)])]
 
@@ -375,16 +381,16 @@ from quadpayload.study.document import Paragraph, Section, claims_table, toned_t
 def _carrying_figure(by_id: Mapping[str, RunRecord]) -> list:
     """The figure of the controllers that carry the payload on P2 and the paragraph that
     introduces it, where reproduce drew it (two or more of :data:`CARRYING_RUNS` ran)."""
+    from quadpayload.sim.metrics import safety_distance
     from quadpayload.study.document import Figure
     from quadpayload.viz.captions import carrying_caption
-    from quadpayload.viz.formation import SAFETY_SPANS
 
     ran = [by_id[r] for r in CARRYING_RUNS if r in by_id
            and by_id[r].status in ("completed", "diverged")]
     if len(ran) < 2:
         return []
     s = ran[0].scenario
-    safety = SAFETY_SPANS * s.quadrotor.arm_length if s is not None else None
+    safety = safety_distance(s.quadrotor.arm_length) if s is not None else None
     return [Paragraph("The controllers that carry the payload on P2, one line each: the "
                       "payload's position error, the team's closest quad-to-quad distance "
                       "with the safety distance (4 arm lengths) and the largest and smallest "

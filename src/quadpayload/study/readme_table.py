@@ -18,11 +18,12 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from quadpayload.sim.metrics import feasibility_text, percent
 from quadpayload.study.beyond import read_comparison_csv
 from quadpayload.study.claims import judge_stored_claims
 from quadpayload.study.document import Table, claims_table
 from quadpayload.study.render import markdown_blocks, update_blocks_main
-from quadpayload.study.summary import feasibility_text, fmt, percent, tv_max, verdict_text
+from quadpayload.study.summary import fmt, tv_max, verdict_text
 from quadpayload.study.verdicts import ClaimResult
 
 BLOCK = "claims"

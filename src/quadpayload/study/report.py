@@ -17,6 +17,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from quadpayload.sim.metrics import feasibility_text
 from quadpayload.sim.store import atomic_write
 from quadpayload.study import render
 from quadpayload.study.beyond import (
@@ -45,7 +46,6 @@ from quadpayload.study.errata import BY_ID, ERRATA_HEADER, TYPOS, errata_rows
 from quadpayload.study.findings import key_findings
 from quadpayload.study.records import RunRecord, overrides_text
 from quadpayload.study.summary import (
-    feasibility_text,
     fmt,
     summary_csv_text,
     summary_rows,

@@ -130,33 +130,6 @@ def verdict_tone_of_run(text: str) -> str:
     return "" if text in (SETTLED, SHORT) else BAD
 
 
-def percent(share: float) -> str:
-    """A share as a percentage with two significant digits, whole numbers from 10 % (and never
-    a rounded 100 for a share below 1)."""
-    p = 100.0 * share
-    if p < 10.0:
-        return f"{p:.2g}"
-    return f"{p:.0f}" if p < 99.5 or share == 1.0 else f"{min(p, 99.9):.1f}"
-
-
-def feasibility_text(row: dict[str, Any]) -> str:
-    """A table cell for what the controller asked of the rotors: "ok", or the share of samples
-    and the worst value where the thrust is negative or a rotor force leaves [0, f_max]; with
-    ``ideal`` actuators, "(applied as asked)" since the plant takes the inputs regardless."""
-    share, rotor = row.get("negative_thrust_share"), row.get("rotor_out_of_range_share")
-    if share is None or rotor is None:
-        return "n/a"
-    parts = []
-    if share > 0.0:
-        parts.append(f"u1 < 0 in {percent(share)} % (min {row['min_thrust_n']:.3g} N)")
-    if rotor > 0.0:
-        worst = row["min_rotor_demand_n"] if row["min_rotor_demand_n"] < 0.0 \
-            else row["max_rotor_demand_n"]
-        parts.append(f"rotor outside [0, f_max] in {percent(rotor)} % (worst {worst:.3g} N)")
-    if not parts:
-        return "ok"
-    note = " (applied as asked: ideal actuators)" if row.get("actuators") == "ideal" else ""
-    return "; ".join(parts) + note
 
 
 def summary_rows(records: list[RunRecord]) -> list[dict[str, Any]]:

@@ -17,6 +17,8 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
+from quadpayload.sim.metrics import SAFETY_ARM_LENGTHS
+from quadpayload.sim.metrics import safety_distance as metric_safety_distance
 from quadpayload.viz.presentation import (
     describe,
     diverged,
@@ -45,7 +47,7 @@ from quadpayload.viz.timeaxes import (
     zoom_columns,
 )
 
-SAFETY_SPANS = 4.0   # the safety distance in arm lengths (see the module docstring)
+SAFETY_SPANS = SAFETY_ARM_LENGTHS   # the safety distance in arm lengths (module docstring)
 SNAPSHOT_APART = 0.3   # m: snapshots closer than this to a kept one are left out
 
 
@@ -68,7 +70,7 @@ def cable_angles(positions: np.ndarray, payload: np.ndarray) -> np.ndarray:
 def safety_distance(ds: xr.Dataset) -> float | None:
     """:data:`SAFETY_SPANS` arm lengths of the run's quadrotor (None without a scenario)."""
     s = scenario_of(ds)
-    return SAFETY_SPANS * s.quadrotor.arm_length if s is not None else None
+    return metric_safety_distance(s.quadrotor.arm_length) if s is not None else None
 
 
 def _instants(t: np.ndarray, rel: np.ndarray, closest: float, transient: float) -> list[int]:

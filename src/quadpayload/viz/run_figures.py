@@ -20,7 +20,10 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 from matplotlib.figure import Figure
+from matplotlib.patches import Patch
 
+from quadpayload.sim.metrics import demand_outside, feasibility_block, feasibility_text
+from quadpayload.sim.results import rotor_demand
 from quadpayload.viz.formation import cable_figure, formation_figure, payload_errors
 from quadpayload.viz.model_figures import lumped_dynamics, lyapunov, sliding_surfaces
 from quadpayload.viz.presentation import (
@@ -31,6 +34,7 @@ from quadpayload.viz.presentation import (
     paper_ref,
     quad_names,
     run_label,
+    scenario_of,
 )
 from quadpayload.viz.scene import run_scene
 from quadpayload.viz.style import (
@@ -40,6 +44,7 @@ from quadpayload.viz.style import (
     INPUT_LABELS,
     OUTPUT_COLORS,
     PAYLOAD_COLOR,
+    SAFETY_COLOR,
     decimate,
     finish,
     header,
@@ -115,15 +120,41 @@ def inputs(ds: xr.Dataset) -> Figure:
     if u.size and np.nanmin(u[:, :, 0]) < 0.0:
         for ax in axes[0]:
             ax.axhline(0.0, color="k", lw=0.5, alpha=0.5)
-        share = float((u[:, :, 0] < 0.0).any(axis=1).mean())
-        sub += (f"; u1 < 0 in {100 * share:.0f} % of samples: the model takes a signed "
-                "thrust, real rotors cannot pull")
     extra = [PAPER_HANDLE] if draw_paper_marks(ds, "inputs", axes, windows) else []
+    note = _mark_infeasible(ds, axes[0])
+    if note:
+        sub += "; " + note
+        extra.append(INFEASIBLE_HANDLE)
     return finish(fig, axes, f"{run_label(ds)}: control inputs{paper_ref(ds, 'inputs')}",
                   sub, diverged=diverged(ds), extra=extra)
 
 
 INPUT_UNITS = ("N", "N", "N", "N·m")
+INFEASIBLE_BAND = 0.07    # the marker's height, a share of the u1 panel
+INFEASIBLE_HANDLE = (Patch(color=SAFETY_COLOR, alpha=0.45, lw=0),
+                     "rotor demand outside [0, f_max] or u1 < 0")
+
+
+def _mark_infeasible(ds: xr.Dataset, u1_row) -> str:
+    """A red band along the bottom of the u1 panels where the commanded inputs ask a rotor
+    for a force outside [0, f_max] or the thrust is negative (metrics.json's
+    ``feasibility``), and the sentence that says how often; "" where they never do or the
+    run has no scenario."""
+    s = scenario_of(ds)
+    if s is None or ds.sizes.get("time", 0) == 0:
+        return ""
+    commanded = ds["u_cmd" if "u_cmd" in ds else "u"].values.astype(float)
+    demand, f_max = rotor_demand(s, commanded)
+    bad = (demand_outside(demand, f_max) | (commanded[:, :, 0] < 0.0)).any(axis=1)
+    if not bad.any():
+        return ""
+    t = _time(ds)
+    for ax in u1_row:
+        ax.fill_between(t, 0.0, INFEASIBLE_BAND, where=bad, step="post",
+                        transform=ax.get_xaxis_transform(), color=SAFETY_COLOR, alpha=0.45,
+                        lw=0)
+    block = feasibility_block(commanded, demand, f_max, s.actuators.model)
+    return f"rotor demand (red band): {feasibility_text(block)}"
 
 
 def _mark_peak(ax, t: np.ndarray, values: np.ndarray, unit: str) -> None:
