@@ -1,8 +1,11 @@
-"""Regenerate the screenshots in docs/figures from a study folder (``quadpayload reproduce``'s
-output), in headless Chromium driven as the browser tests drive it (``tests/browser.py``):
+"""Regenerate the pictures in docs/figures from a study folder (``quadpayload reproduce``'s
+output): the screenshots, in headless Chromium driven as the browser tests drive it
+(``tests/browser.py``), and the figures the docs show.
 
 - ``viewer.png``: a run's viewer (default ``cable-nsmc/view.html``) at one instant;
-- ``report_top.png``: the top of ``report.html``, as a reader first sees it.
+- ``report_top.png``: the top of ``report.html``, as a reader first sees it;
+- ``animation_frame.png``: a still of the run's animation at the same instant;
+- every other PNG already in docs/figures: the study's figure of the same name, copied.
 
     python docs/screenshots.py RESULTS_DIR [--run cable-nsmc] [--at 3.0] [--out docs/figures]
 
@@ -60,6 +63,35 @@ def report_top(page: Page, report: Path) -> None:
     time.sleep(0.5)
 
 
+SCREENSHOTS = ("viewer.png", "report_top.png", "animation_frame.png")
+
+
+def copy_figures(results: Path, out: Path) -> list[Path]:
+    """Every PNG of ``out`` but the screenshots, replaced by the study's figure of that name."""
+    copied = []
+    for png in sorted(out.glob("*.png")):
+        source = results / "figures" / png.name
+        if png.name in SCREENSHOTS:
+            continue
+        if not source.is_file():
+            raise FileNotFoundError(f"{source}: the study has no figure {png.name} for the docs")
+        tmp = png.with_name(f".{png.name}.tmp")
+        tmp.write_bytes(source.read_bytes())
+        copied.append(tmp.replace(png))
+    return copied
+
+
+def animation_still(results: Path, run: str, at: float, path: Path) -> Path:
+    """The animation's frame of ``run`` nearest to ``at`` s, as the docs show it."""
+    from quadpayload.sim.store import load_result
+    from quadpayload.viz.animate import frame_figure
+    from quadpayload.viz.style import save_figure
+
+    fig = frame_figure(load_result(results / run), at)
+    save_figure(fig, path.with_suffix(""), ("png",), dpi=100)
+    return path
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("results", type=Path, metavar="RESULTS_DIR",
@@ -89,6 +121,10 @@ def main(argv: list[str] | None = None) -> int:
         page.close()
     finally:
         browser.close()
+    still = animation_still(args.results, args.run, args.at, args.out / "animation_frame.png")
+    print(f"written  {still}")
+    for path in copy_figures(args.results, args.out):
+        print(f"copied   {path}")
     if errors:
         print("the pages logged errors:\n  " + "\n  ".join(errors), file=sys.stderr)
         return 1
