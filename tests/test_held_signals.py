@@ -51,13 +51,16 @@ def test_the_inputs_of_a_sampled_run_are_a_staircase_in_the_switching_window(sam
         assert len(v) >= 2 * 18
 
 
-def test_the_whole_run_stays_a_staircase_after_decimation(sampled):
+def test_a_column_too_dense_for_its_holds_is_drawn_as_their_envelope(sampled):
+    # 3000 held samples in a column of 900 points: each hold is narrower than a pixel, so the
+    # column draws the min/max envelope (the band a chattering input fills), not a staircase
     fig = run_figures.inputs(sampled)
     windows = timeaxes.time_windows(sampled, switching=True)
     grid = np.array(fig.get_axes()).reshape(4, len(windows))
-    whole = grid[1, [w.kind for w in windows].index("whole")]   # u2, 3000 samples decimated
-    for v in _segments_in(whole, 0.0, windows[1].end):
-        assert _is_staircase(v)
+    whole = grid[0, [w.kind for w in windows].index("whole")]
+    assert all(line.get_drawstyle() == "default" for line in whole.lines)
+    u1 = [line for line in whole.lines if np.ptp(line.get_ydata()) > 0]
+    assert u1 and all(np.ptp(line.get_ydata()) == pytest.approx(100.0) for line in u1)
 
 
 def test_the_overlay_of_sampled_runs_is_a_staircase(sampled):

@@ -136,17 +136,19 @@ def plot_columns(axes_row, windows, t: np.ndarray, values: np.ndarray, labels=No
     styles unless ``styles`` gives a dict per series); ``labels`` go on the first column.
 
     ``steps``: a zero-order-hold signal, drawn as a staircase (each sample holds until the
-    next); decimation keeps a subset of the samples, so what is drawn stays a staircase.
+    next) in every column that draws each of its samples (the switching window); a column of
+    more samples than :data:`COLUMN_POINTS` is drawn as their min/max envelope, where a hold
+    is narrower than a pixel (and a staircase of a chattering input would cost megabytes of
+    vector figure for nothing to see).
     """
     values = values[:, None] if values.ndim == 1 else values
-    if steps:
-        kw = {"drawstyle": "steps-post", **kw}
     for col, (ax, w) in enumerate(zip(axes_row, windows, strict=True)):
         sl = _span(t, w.start, w.end)
         tt, vv = decimate(t[sl], values[sl], COLUMN_POINTS)
+        held = steps and sl.stop - sl.start <= COLUMN_POINTS
         for i in range(values.shape[1]):
             style = dict(styles[i]) if styles is not None else quad_style(i)
-            style.update(kw)
+            style.update({"drawstyle": "steps-post", **kw} if held else kw)
             label = labels[i] if labels is not None and col == 0 else None
             ax.plot(tt[:, i], vv[:, i], label=label, **style)
 
