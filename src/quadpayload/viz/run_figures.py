@@ -135,6 +135,22 @@ INFEASIBLE_HANDLE = (Patch(color=SAFETY_COLOR, alpha=0.45, lw=0),
                      "rotor demand outside [0, f_max] or u1 < 0")
 
 
+def _spans(t: np.ndarray, mask: np.ndarray, pixels: int = 1500) -> list[tuple[float, float]]:
+    """The (start, width) [s] of the runs of samples where ``mask`` holds, a sample lasting to
+    the next; runs closer than 1/``pixels`` of the run merged (a chattering input toggles at
+    every sample: one band, not thousands)."""
+    idx = np.flatnonzero(mask)
+    if idx.size == 0:
+        return []
+    dt = float(np.median(np.diff(t))) if t.size > 1 else 0.0
+    gap = max((float(t[-1]) - float(t[0])) / pixels, 1.5 * dt)
+    breaks = np.flatnonzero(np.diff(t[idx]) > gap)
+    first = idx[np.r_[0, breaks + 1]]
+    last = idx[np.r_[breaks, idx.size - 1]]
+    return [(float(t[a]), float(t[b]) - float(t[a]) + dt) for a, b in zip(first, last,
+                                                                        strict=True)]
+
+
 def _mark_infeasible(ds: xr.Dataset, u1_row) -> str:
     """A red band along the bottom of the u1 panels where the commanded inputs ask a rotor
     for a force outside [0, f_max] or the thrust is negative (metrics.json's
@@ -148,11 +164,10 @@ def _mark_infeasible(ds: xr.Dataset, u1_row) -> str:
     bad = (demand_outside(demand, f_max) | (commanded[:, :, 0] < 0.0)).any(axis=1)
     if not bad.any():
         return ""
-    t = _time(ds)
+    spans = _spans(_time(ds), bad)
     for ax in u1_row:
-        ax.fill_between(t, 0.0, INFEASIBLE_BAND, where=bad, step="post",
-                        transform=ax.get_xaxis_transform(), color=SAFETY_COLOR, alpha=0.45,
-                        lw=0)
+        ax.broken_barh(spans, (0.0, INFEASIBLE_BAND), transform=ax.get_xaxis_transform(),
+                       color=SAFETY_COLOR, alpha=0.45, lw=0)
     block = feasibility_block(commanded, demand, f_max, s.actuators.model)
     return f"rotor demand (red band): {feasibility_text(block)}"
 
