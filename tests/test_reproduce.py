@@ -127,7 +127,8 @@ def test_command_succeeds_and_prints_the_summary(study):
     out, code, stdout = study
     assert code == 0
     head = stdout.splitlines()[0]
-    for col in ("run", "status", "|ex|ss", "pk u1", "TV u1-3", "dmin qq", "dmin qp", "wall s"):
+    for col in ("run", "verdict", "|mean ex|", "pk u1", "mean u1", "TV u1-3", "dmin qq",
+                "dmin qp", "compile s", "run s"):
         assert col in head
     for run in RUNS:
         assert re.search(rf"^{re.escape(run)}\s", stdout, re.M), run

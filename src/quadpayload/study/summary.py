@@ -163,7 +163,8 @@ PRINT_COLUMNS = [("run", "run", 0), ("verdict", "verdict", 0), ("t_end_s", "t_en
                  ("steady_mean_u1", "mean u1", 2),
                  ("peak_u4", "pk u4", 1), ("tv_max", "TV u1-3", 1),
                  ("min_quad_distance_m", "dmin qq", 2),
-                 ("min_quad_payload_distance_m", "dmin qp", 2), ("wall_time_s", "wall s", 2)]
+                 ("min_quad_payload_distance_m", "dmin qp", 2),
+                 ("compile_time_s", "compile s", 2), ("run_time_s", "run s", 2)]
 
 
 def summary_table_text(records: list[RunRecord]) -> str:
