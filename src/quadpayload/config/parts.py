@@ -1,13 +1,12 @@
-"""The parts a scenario selects, one per stage: the registry of the kinds each stage knows
-(filled by ``core.stages.register``), the ``plant`` / ``sensors`` / ``actuators`` /
-``environment`` sections that name a registered part with their keys, and the ``controller``
-section, whose keys are those of the registered controller it names.
+"""The parts a scenario selects, one per stage: the kinds each stage knows (from the one
+registry of parts, config/registry.py), the checks of the selected parts, the ``plant`` /
+``sensors`` / ``actuators`` / ``environment`` sections that name a registered part with their
+keys, and the ``controller`` section, whose keys are those of the registered controller it
+names.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from importlib import import_module
 from typing import TYPE_CHECKING, Annotated, ClassVar, Literal
 
 from pydantic import (
@@ -20,6 +19,7 @@ from pydantic import (
     model_validator,
 )
 
+from quadpayload.config import registry
 from quadpayload.config.fields import (
     PositiveFloat,
     Section,
@@ -38,43 +38,43 @@ from quadpayload.config.sensing import (
 )
 from quadpayload.config.wind import WindConfig
 
-# The kinds of every stage, filled by ``core.stages.register``. The package's own parts are a
-# plug-in of the schema: loaded by name on the first look-up (as an entry point would be), so that
-# imports run one way, config -> core.
-_KINDS: dict[str, list[str]] = {}
-_CHECKS: dict[tuple[str, str], Callable[[Scenario], None]] = {}
-_BUILTIN_PARTS = "quadpayload.core.builtin"
-
 if TYPE_CHECKING:  # the scenario holds these sections; only its type is named here
     from quadpayload.config.schema import Scenario
 
+# the order of the parts' checks at validation: the controller's first (its gains), the
+# reference's last
+_CHECK_ORDER = ("controller", "plant", "sensors", "actuators", "environment", "reference")
+_FAULTS = {"cable": "a cable break", "rotor": "a rotor fault", "sensor": "a sensor dropout"}
 
-def register_kind(stage: str, kind: str,
-                  check: Callable[[Scenario], None] | None = None) -> None:
-    """Make ``kind`` a valid choice of ``stage`` (called by ``core.stages.register``); ``check``
-    refuses (``ValueError``) a scenario that selects the kind but that it cannot run."""
-    known = _KINDS.setdefault(stage, [])
-    if kind not in known:
-        known.append(kind)
-    if check is None:
-        _CHECKS.pop((stage, kind), None)
-    else:
-        _CHECKS[stage, kind] = check
+
+def _stage_key(stage: str) -> str:
+    return "controller.kind" if stage == "controller" else f"{stage}.model"
 
 
 def check_parts(scenario: Scenario) -> None:
-    """Run the checks of the plant, sensors, actuators and environment parts that ``scenario``
-    selects (``ValueError`` naming the keys; the controller's own is its section's)."""
-    for section in (scenario.plant, scenario.sensors, scenario.actuators, scenario.environment):
-        check = _CHECKS.get((section.stage, section.model))
-        if check is not None:
-            check(scenario)
+    """Refuse (``ValueError`` naming the keys) a scenario that its parts cannot be built for:
+    a fault that none of the selected parts applies (their ``faults``), then every selected
+    part's ``check(scenario, parts)`` with the selected parts."""
+    parts = registry.selected_parts(scenario)
+    for k, fault in enumerate(scenario.faults):
+        if any(fault.kind in part.faults for part in parts.values()):
+            continue
+        chosen = registry.selection(scenario)
+        needs = sorted({(part.stage, part.kind) for stage in registry.STAGES
+                        for part in registry.parts(stage).values() if fault.kind in part.faults})
+        what = _FAULTS.get(fault.kind, f"a {fault.kind} fault")
+        need = " or ".join(f"{_stage_key(st)}: {kind}" for st, kind in needs) or \
+            "a part that applies it (none is registered)"
+        given = "; ".join(f"{_stage_key(st)} is {chosen[st]!r}" for st in dict(needs))
+        raise ValueError(f"faults.{k}.kind: {what} needs {need}"
+                         + (f" ({given})" if given else ""))
+    for stage in _CHECK_ORDER:
+        parts[stage].check(scenario, parts)
 
 
 def registered_kinds(stage: str) -> tuple[str, ...]:
     """The kinds registered for ``stage``, the package's own first."""
-    import_module(_BUILTIN_PARTS)
-    return tuple(_KINDS.get(stage, ()))
+    return registry.kinds(stage)
 
 
 def _registered(stage: str, kind: str) -> str:
@@ -232,8 +232,9 @@ def _environment_of(data: dict) -> str:
 class ControllerSection(Section):
     """Base of every controller's configuration section (``controller:`` in a scenario).
 
-    Each controller module declares its own subclass, with its own keys, and registers it with
-    its part (:func:`quadpayload.core.stages.register`); ``controller.kind`` selects the section.
+    Each controller module declares its own subclass, with its own keys, as its part's
+    ``section`` (:func:`quadpayload.core.stages.register` registers both); ``controller.kind``
+    selects the section.
     Keys that belong to another registered controller are dropped (:func:`foreign_keys`: a
     scenario or a sweep can switch ``controller.kind`` on a base that sets another controller's
     keys), unless the user typed them (``config.given``); keys that no controller knows are
@@ -249,24 +250,17 @@ class ControllerSection(Section):
     def check_scenario(cls, scenario: Scenario) -> None:
         """Refuse (``ScenarioError``) a scenario that this controller cannot be built for, from
         keys of several sections (e.g. gains that depend on the plant and the leader). Runs at
-        validation, so that bad input is refused before anything runs."""
+        validation, from the controller part's ``check``, so that bad input is refused before
+        anything runs."""
 
 
-_CONTROLLER_SECTIONS: dict[str, type[ControllerSection]] = {}
 DEFAULT_CONTROLLER = "smc_known"
 
 
-def register_controller_section(kind: str, section: type[ControllerSection]) -> None:
-    """Make ``controller.kind: <kind>`` validate with ``section`` (called by stages.register)."""
-    if not (isinstance(section, type) and issubclass(section, ControllerSection)):
-        raise TypeError(f"controller {kind!r}: its section must subclass ControllerSection")
-    _CONTROLLER_SECTIONS[kind] = section
-
-
 def controller_sections() -> dict[str, type[ControllerSection]]:
-    """Registered controller kinds and their sections (the package's own are loaded first)."""
-    import_module(_BUILTIN_PARTS)
-    return dict(_CONTROLLER_SECTIONS)
+    """Registered controller kinds and their sections (each controller part's ``section``; the
+    package's own are loaded first)."""
+    return {kind: part.section for kind, part in registry.parts("controller").items()}
 
 
 def _section_keys(section: type[ControllerSection]) -> set[str]:

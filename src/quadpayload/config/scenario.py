@@ -20,7 +20,6 @@ from pydantic import BaseModel, Tag, ValidationError
 from quadpayload.config.given import check_given, given_keys
 from quadpayload.config.parts import ControllerSection, check_parts, controller_sections
 from quadpayload.config.schema import InitialState, Scenario
-from quadpayload.config.sensing import check_scenario as check_sensing
 from quadpayload.config.yamlio import load_yaml
 
 
@@ -314,16 +313,14 @@ def format_validation_error(exc: ValidationError, origin: str,
 
 
 def validate(data: dict[str, Any], origin: str = "scenario") -> Scenario:
-    """The validated scenario: the schema, then the checks across sections of the controller,
-    of the other parts it selects and of the sensors."""
+    """The validated scenario: the schema, then the checks of every part it selects
+    (``check(scenario, parts)``, config/parts.py)."""
     try:
         scenario = Scenario.model_validate(data)
     except ValidationError as exc:
         raise ScenarioError(format_validation_error(exc, origin)) from None
     try:
-        type(scenario.controller).check_scenario(scenario)
         check_parts(scenario)
-        check_sensing(scenario)
     except ValueError as exc:  # ScenarioError included
         raise ScenarioError(f"{origin}: {exc}") from None
     return scenario

@@ -234,16 +234,6 @@ class Scenario(Section):
             if fault.quad > self.formation.n:
                 raise ValueError(f"faults.{k}.quad: {fault.quad} is not a quad of formation.n = "
                                  f"{self.formation.n} (allowed 1..{self.formation.n})")
-            if fault.kind == "rotor" and self.actuators.model != "rotors":
-                raise ValueError(f"faults.{k}.kind: a rotor fault needs actuators.model: rotors "
-                                 f"(actuators.model is {self.actuators.model!r})")
-            if fault.kind == "sensor" and self.sensors.model != "noisy":
-                raise ValueError(f"faults.{k}.kind: a sensor dropout needs sensors.model: noisy "
-                                 f"(sensors.model is {self.sensors.model!r}; noisy with the "
-                                 f"perfect preset holds the true state)")
-            if fault.kind == "cable" and self.plant.model != "cable":
-                raise ValueError(f"faults.{k}.kind: a cable break needs plant.model: cable "
-                                 f"(plant.model is {self.plant.model!r})")
         if (self.sim.integrator == "rk45" and self.environment.model == "wind"
                 and self.environment.wind.turbulence != "none"):
             raise ValueError("sim.integrator: rk45 cannot integrate turbulence (sampled once per "

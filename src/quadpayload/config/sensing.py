@@ -22,6 +22,7 @@ from typing import Annotated, Any, Literal, NamedTuple
 
 from pydantic import BaseModel, Field, create_model, model_validator
 
+from quadpayload.config import registry
 from quadpayload.config.fields import NonNegFloat, Number, PositiveFloat, Section, quantity
 
 DEG = math.pi / 180.0
@@ -179,14 +180,15 @@ def model_as_null(dumped: Any) -> Any:
 
 
 def check_section(sensors) -> None:
-    """Refuse levels on the ``ideal`` part, which passes the true state on."""
-    if sensors.model != "ideal":
+    """Refuse levels on a pass-through part (``ideal``), which hands the true state on."""
+    if not registry.lookup("sensors", sensors.model).passthrough:
         return
     given = noise_keys_given(sensors.model_dump())
     if sensors.preset != "perfect":
         given.insert(0, f"sensors.preset: {sensors.preset}")
     if given:
-        raise ValueError(f"sensors.model: ideal passes the true state on; {', '.join(given)} "
+        raise ValueError(f"sensors.model: {sensors.model} passes the true state on; "
+                         f"{', '.join(given)} "
                          f"need sensors.model: noisy (or leave sensors.model out)")
 
 
@@ -247,10 +249,10 @@ class NeighbourLevels(NamedTuple):
 
 def resolve_neighbours(sensors, dt: float) -> NeighbourLevels | None:
     """The relative-position channel, or None when the formation terms read the measured
-    positions (``sensors.neighbours.sigma`` null). Its rate: its own, else the position
-    group's."""
+    positions (``sensors.neighbours.sigma`` null, or a sensors part that does not measure the
+    neighbours). Its rate: its own, else the position group's."""
     nb = sensors.neighbours
-    if sensors.model != "noisy" or nb.sigma is None:
+    if nb.sigma is None or not registry.lookup("sensors", sensors.model).measures_neighbours:
         return None
     if nb.rate is not None:
         return NeighbourLevels(float(nb.sigma), float(nb.rate), "sensors.neighbours.rate")
@@ -263,7 +265,8 @@ def _whole(ratio: float) -> bool:
 
 
 def check_scenario(scenario) -> None:
-    """Refuse (ValueError, naming the keys) sensor levels that this scenario cannot run.
+    """Refuse (ValueError, naming the keys) sensor levels that this scenario cannot run (the
+    ``noisy`` part's check).
 
     - a rate above 1/sim.dt: a measurement faster than the integration step is never seen;
     - with ``sim.control: sampled``, a rate and the control rate of which neither is a whole
@@ -277,8 +280,6 @@ def check_scenario(scenario) -> None:
       time, or state kept between evaluations: its step collapses or replays them).
     """
     sensors, sim = scenario.sensors, scenario.sim
-    if sensors.model != "noisy":
-        return
     levels = resolve(sensors, sim.dt)
     rates = [(group, lv.rate, lv.rate_key) for group, lv in levels.items()]
     neighbours = resolve_neighbours(sensors, sim.dt)

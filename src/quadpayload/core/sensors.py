@@ -10,7 +10,7 @@ from collections import namedtuple
 
 import numpy as np
 
-from quadpayload.config.sensing import GROUPS, UNITS, resolve, resolve_neighbours
+from quadpayload.config.sensing import GROUPS, UNITS, check_scenario, resolve, resolve_neighbours
 from quadpayload.core import layout as L
 from quadpayload.core.numerics import kernel
 from quadpayload.core.plants.quadrotor import C_PHI, S_PHI, TRIG_WIDTH
@@ -259,6 +259,8 @@ class NoisySensors(Sensors):
     kind = "noisy"
     label = "noisy measurements"
     params_type = NoisySensorsParams
+    measures_neighbours = True
+    faults = ("sensor",)
     memory_keys = ("sensors.rate", "sim.t_final")
     diagnostics = _MEASURED + (
         Diagnostic("measured_neighbour_offset", 3, units="m", dim="axis",
@@ -294,6 +296,9 @@ class NoisySensors(Sensors):
             neighbour=neighbour_table(scenario.sim.seed, n, nb, scenario.sim.t_final),
             neighbour_scale=neighbour_scale(nb),
             block=block)
+
+    def check_scenario(self, scenario):
+        check_scenario(scenario)
 
     def work(self, scenario, context):
         return noisy_work(scenario.formation.n)

@@ -5,21 +5,35 @@
     reference -> sensors -> controller -> actuators -> plant (+ environment forces)
 
 A *part* is one implementation of one stage (the ``nsmc`` controller, the ``cable`` plant, the
-``ideal`` sensors). It is one module that defines a subclass of :class:`Part` and registers an
-instance with :func:`register`. A part declares, in one place:
+``ideal`` sensors). It is one module that defines a subclass of a stage class below and
+registers an instance with :func:`register`. A part declares, once, in its class:
 
-- ``section``: its configuration section (a pydantic model with its own keys; controllers only,
-  the other stages are configured by the shared schema),
-- ``params(scenario, context)``: its parameter bundle, a ``namedtuple`` whose *class is the
-  part's own*: numba types a named tuple by its class, so every combination of parts is a
-  distinct signature of the engine's integrator, compiled (and cached on disk) once,
+- ``kind``: its name in a scenario (``controller.kind``, ``plant.model``, ...),
+- ``section``: its configuration section (a pydantic model with its own keys and a ``kind``
+  field of the same name; controllers only, the other stages are configured by the shared
+  schema),
+- ``params_type`` and ``params(scenario, context)``: its parameter bundle, a ``namedtuple``
+  whose *class is the part's own*: numba types a named tuple by its class, so every combination
+  of parts is a distinct signature of the engine's integrator, compiled (and cached on disk)
+  once,
 - ``work(scenario, context)``: its scratch arrays, allocated once per run (a ``namedtuple`` too),
 - ``n_states(scenario)`` and ``initial_states(...)``: its own states in the closed-loop state
   vector (plant, controller and actuators parts; see below),
-- ``check_scenario(scenario)``: refuses, at validation, a scenario it cannot be built for,
+- ``check(scenario, parts)``: refuses, at validation, a scenario it cannot be built for, given
+  the other parts the scenario selects (by default ``check_scenario(scenario)``),
 - ``diagnostics``: the per-quad quantities it logs (:class:`Diagnostic`: name, width, units),
 - its compiled functions (``kernel(forceinline=True)``: compiled and cached on their own,
-  inlined by LLVM), returned by the ``*_kernel`` methods.
+  inlined by LLVM), returned by the ``*_kernel`` methods that its stage declares in
+  ``kernels`` (method name -> the kernel's positional parameters),
+- its capabilities, the class attributes and methods of its stage that other parts query
+  instead of its name (``Plant.has_payload``, ``Actuators.force_limit``, ``Part.faults``, ...).
+
+The contract is checked where a part is declared, naming the class: when its class statement
+runs (a missing kernel method, diagnostics without a kernel that fills them, no bundle type of
+its own, a controller section of another kind; :class:`PartError`) and when it is registered (a
+bundle type that another registered part owns, a kernel whose positional parameters do not
+match its stage's declaration). The registry is :mod:`quadpayload.config.registry`, shared with
+the configuration; :func:`unregister` takes a part out of both.
 
 The closed-loop state vector is ``y = [plant | controller | actuators]``: the plant's
 ``n_plant`` states (the quads' 12 each first, layout.py), then the controller's ``n_z`` (the
@@ -39,16 +53,26 @@ bundle's class at run time and call the same kernels.
 
 from __future__ import annotations
 
+import inspect
+import math
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
 
-from quadpayload.config.parts import register_controller_section, register_kind
+from quadpayload.config import registry
+from quadpayload.config.parts import ControllerSection
+from quadpayload.config.registry import STAGES
 from quadpayload.core.numerics import kernel
 from quadpayload.core.plugins import from_plugin
 
-STAGES = ("reference", "sensors", "controller", "actuators", "plant", "environment")
+__all__ = ["STAGES", "Actuators", "Controller", "Diagnostic", "Environment", "Part", "PartError",
+           "Plant", "Reference", "Sensors", "get", "kinds", "part_of", "register", "unregister"]
+
+
+class PartError(TypeError):
+    """A part that breaks the stage contract, raised when its class statement runs or when it
+    is registered; the message names the class and what is wrong."""
 
 
 @dataclass(frozen=True)
@@ -68,6 +92,10 @@ class Diagnostic:
     flag: bool = False
 
 
+def _name(cls) -> str:
+    return f"{cls.__module__}.{cls.__qualname__} ({cls.stage} part {cls.kind!r})"
+
+
 class Part:
     """Base of every stage part; see the module docstring for the contract."""
 
@@ -76,12 +104,27 @@ class Part:
     params_type: ClassVar[type] = tuple
     label: ClassVar[str] = ""
     diagnostics: ClassVar[tuple[Diagnostic, ...]] = ()
+    # the kernel methods of the stage: method name -> the kernel's positional parameters
+    kernels: ClassVar[dict[str, tuple[str, ...]]] = {}
+    # what the kernel methods take (a controller's: the plant part, to specialise on)
+    kernel_args: ClassVar[tuple[str, ...]] = ()
+    # the kernel methods a part may leave out when it is a pass-through part
+    passthrough_kernels: ClassVar[tuple[str, ...]] = ()
+    passthrough: ClassVar[bool] = False
+    faults: ClassVar[tuple[str, ...]] = ()
+    """Capability: the fault kinds (``faults[].kind``) this part applies; a scenario with a
+    fault that none of its selected parts applies is refused."""
     # the keys that bound memory(): named when a run would not fit
     memory_keys: ClassVar[tuple[str, ...]] = ("sim.t_final",)
     # parts outside the package and its plugins are compiled without the on-disk cache by
     # default: the cache index pickles the parameter types by module name, which may not be
     # importable later (a plugin's module is: its entry point names it)
     cacheable: ClassVar[bool | None] = None
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        if cls.kind:  # a concrete part: its declarations are checked now, naming it
+            _check_declaration(cls)
 
     def params(self, scenario, context: dict[str, Any]):
         raise NotImplementedError
@@ -95,9 +138,15 @@ class Part:
     def initial_states(self, scenario, context: dict[str, Any]) -> np.ndarray:
         return np.zeros(self.n_states(scenario))
 
-    def check_scenario(self, scenario) -> None:
+    def check(self, scenario, parts: dict[str, Part]) -> None:
         """Raise ``ValueError`` (naming the keys and the allowed range) if this part cannot be
-        built for ``scenario``; called when a scenario that selects it is validated."""
+        built for ``scenario``. Called at validation for every part the scenario selects, with
+        ``parts`` (stage -> part) the selected parts, whose capabilities it may query. The
+        default runs :meth:`check_scenario`."""
+        self.check_scenario(scenario)
+
+    def check_scenario(self, scenario) -> None:
+        """The checks of this part that need only the scenario (see :meth:`check`)."""
 
     def memory(self, scenario) -> int:
         """Bytes this part's parameters hold for a run of ``scenario`` beyond a few kB (e.g.
@@ -123,11 +172,19 @@ class Part:
         return module.startswith("quadpayload.") or from_plugin(module)
 
 
+def _required(method):
+    """Marks a stage's kernel method that every concrete part must provide."""
+    method.required = True
+    return method
+
+
 class Reference(Part):
     """Desired state of every quad: ``reference_kernel()(p, t, out)``, out (N, NREF)."""
 
     stage = "reference"
+    kernels = {"reference_kernel": ("p", "t", "out")}
 
+    @_required
     def reference_kernel(self):
         raise NotImplementedError
 
@@ -138,27 +195,33 @@ class Sensors(Part):
     ``y`` is the closed-loop state, ``trig`` the plant's attitude trig rows of it; the kernel
     writes the measured plant state (n_plant,) into ``meas`` and its attitude trig into
     ``meas_trig``. ``meas`` holds 3 N values after the plant state: a part that measures the
-    neighbours' relative positions writes there each quad's measured mean offset of its
-    neighbours (core/sensors.py, ``neighbour_block``). The kernel may keep state in its
-    work between calls (a held measurement, a filter); the engine calls it in time order.
-    ``diagnostics_kernel()(p, t, meas, meas_trig, work, out)`` fills ``out`` (N,
+    neighbours' relative positions (``measures_neighbours``) writes there each quad's measured
+    mean offset of its neighbours (core/sensors.py, ``neighbour_block``). The kernel may keep
+    state in its work between calls (a held measurement, a filter); the engine calls it in time
+    order. ``diagnostics_kernel()(p, t, meas, meas_trig, work, out)`` fills ``out`` (N,
     diagnostic_width) at a log row, right after ``sense`` at the same state: what the
     controller saw. A part with ``passthrough = True`` needs no kernel: the controller sees
     ``y`` and ``trig`` themselves.
     """
 
     stage = "sensors"
+    kernels = {"sense_kernel": ("p", "t", "y", "trig", "work", "meas", "meas_trig"),
+               "diagnostics_kernel": ("p", "t", "meas", "meas_trig", "work", "out")}
+    passthrough_kernels = ("sense_kernel",)
     passthrough: ClassVar[bool] = False
+    """Capability: the part hands the true state on unchanged (it takes no noise levels)."""
+    measures_neighbours: ClassVar[bool] = False
+    """Capability: the part can measure the neighbours' relative positions
+    (``sensors.neighbours``) and write them after the plant state in ``meas``."""
 
+    @_required
     def sense_kernel(self):
         if self.passthrough:
             return _unused_sense
         raise NotImplementedError
 
     def diagnostics_kernel(self):
-        if not self.diagnostics:
-            return _no_sensor_diagnostics
-        raise NotImplementedError
+        return _no_sensor_diagnostics
 
 
 class Controller(Part):
@@ -175,12 +238,29 @@ class Controller(Part):
 
     stage = "controller"
     section: ClassVar[type] = object
+    kernels = {"control_kernel": ("p", "t", "meas", "trig", "ref", "z", "work", "plant_p",
+                                  "plant_work", "u", "z_rate"),
+               "diagnostics_kernel": ("p", "t", "meas", "trig", "ref", "z", "work", "plant_p",
+                                      "plant_work", "u", "out")}
+    kernel_args = ("plant",)
 
+    @_required
     def control_kernel(self, plant: Plant):
         raise NotImplementedError
 
     def diagnostics_kernel(self, plant: Plant):
-        raise NotImplementedError
+        return _no_controller_diagnostics
+
+    def check(self, scenario, parts: dict[str, Part]) -> None:
+        """The scenario's checks (:meth:`check_scenario`), then :meth:`check_plant` with the
+        selected plant."""
+        self.check_scenario(scenario)
+        self.check_plant(parts["plant"])
+
+    def check_scenario(self, scenario) -> None:
+        """The section's ``check_scenario`` (checks across sections: gains that depend on the
+        plant and the leader)."""
+        self.section.check_scenario(scenario)
 
     def check_plant(self, plant: Plant) -> None:
         """Raise ``ValueError`` (naming the keys) if this controller cannot run on ``plant``."""
@@ -200,17 +280,28 @@ class Actuators(Part):
     """
 
     stage = "actuators"
+    kernels = {"actuate_kernel": ("p", "t", "u_cmd", "x", "work", "u", "x_rate"),
+               "diagnostics_kernel": ("p", "t", "u_cmd", "x", "work", "u", "out")}
+    passthrough_kernels = ("actuate_kernel",)
     passthrough: ClassVar[bool] = False
+    """Capability: the plant gets the commanded inputs unchanged."""
+    saturates: ClassVar[bool] = False
+    """Capability: the applied inputs are bounded by a rotor force limit
+    (:meth:`force_limit`)."""
 
+    def force_limit(self, scenario) -> float:
+        """Capability: the force limit of one rotor [N] in ``scenario``; ``inf`` for actuators
+        that do not saturate."""
+        return math.inf
+
+    @_required
     def actuate_kernel(self):
         if self.passthrough:
             return _unused_actuate
         raise NotImplementedError
 
     def diagnostics_kernel(self):
-        if not self.diagnostics:
-            return _no_actuator_diagnostics
-        raise NotImplementedError
+        return _no_actuator_diagnostics
 
 
 class Plant(Part):
@@ -226,8 +317,21 @@ class Plant(Part):
     """
 
     stage = "plant"
+    kernels = {"prepare_kernel": ("p", "y", "work"),
+               "forces_kernel": ("p", "t", "y", "u", "work"),
+               "derivative_kernel": ("p", "env", "t", "y", "u", "work", "dy"),
+               "diagnostics_kernel": ("p", "y", "u", "work", "out")}
     has_payload: ClassVar[bool] = False
+    """Capability: the plant carries a payload, whose states follow the quads'."""
     forces_depend_on_inputs: ClassVar[bool] = False
+    """Capability: the forces on the quads depend on the inputs, not on the state alone (an
+    algebraic loop for a controller that uses them; nothing a load cell could measure)."""
+
+    def dense_input_coupling(self, scenario) -> bool:
+        """Capability: the forces on each quad depend on other quads' inputs of other channels,
+        so a controller that solves the algebraic loop solves one dense system (P1's printed
+        force mapping, R5)."""
+        return False
 
     def hover_thrust(self, scenario) -> float:
         """Each quad's share of the hover load [N] (the thrust that holds the formation at its
@@ -236,17 +340,20 @@ class Plant(Part):
         share = scenario.payload.mass * q.gravity / scenario.formation.n
         return q.mass * q.gravity + (share if self.has_payload else 0.0)
 
+    @_required
     def prepare_kernel(self):
         raise NotImplementedError
 
+    @_required
     def forces_kernel(self):
         raise NotImplementedError
 
+    @_required
     def derivative_kernel(self):
         raise NotImplementedError
 
     def diagnostics_kernel(self):
-        raise NotImplementedError
+        return _no_plant_diagnostics
 
 
 class Environment(Part):
@@ -254,9 +361,154 @@ class Environment(Part):
     to the plant's external forces on the quads (N, 3) and on the payload (3,)."""
 
     stage = "environment"
+    kernels = {"forces_kernel": ("p", "t", "y", "fext", "payload_force")}
 
+    @_required
     def forces_kernel(self):
         raise NotImplementedError
+
+
+def _signature(stage_cls: type, method: str) -> str:
+    return f"{method}({', '.join(stage_cls.kernel_args)}) -> kernel" \
+           f"({', '.join(stage_cls.kernels[method])})"
+
+
+def _check_declaration(cls) -> None:
+    """The checks of a concrete part's class statement (:class:`PartError`, naming it)."""
+    name = _name(cls)
+    stage_cls = next((c for c in cls.__mro__ if "kernels" in c.__dict__ and c is not Part), None)
+    if cls.stage not in STAGES or stage_cls is None:
+        raise PartError(f"{name}: a part subclasses one of the stage classes of "
+                        f"quadpayload.core.stages ({', '.join(STAGES)})")
+    if not (isinstance(cls.params_type, type) and issubclass(cls.params_type, tuple)
+            and cls.params_type is not tuple):
+        raise PartError(f"{name}: params_type must be a namedtuple class of the part's own "
+                        f"(numba dispatches on it); got {cls.params_type!r}")
+    if cls.diagnostics and "diagnostics_kernel" not in cls.kernels:
+        raise PartError(f"{name}: declares diagnostics, but {cls.stage} parts log none")
+    for method in cls.kernels:
+        if getattr(cls, method) is not getattr(stage_cls, method):
+            continue  # the part's own
+        if method == "diagnostics_kernel" and cls.diagnostics:
+            logged = ", ".join(d.name for d in cls.diagnostics)
+            raise PartError(f"{name}: declares diagnostics ({logged}) but no "
+                            f"diagnostics_kernel() to fill them; provide "
+                            f"{_signature(stage_cls, method)}")
+        if getattr(getattr(stage_cls, method), "required", False) and not (
+                cls.passthrough and method in cls.passthrough_kernels):
+            raise PartError(f"{name}: no {method}(); a {cls.stage} part provides "
+                            f"{_signature(stage_cls, method)}")
+    if cls.stage == "controller":
+        section = cls.section
+        if not (isinstance(section, type) and issubclass(section, ControllerSection)):
+            raise PartError(f"{name}: its section must subclass "
+                            f"quadpayload.config.parts.ControllerSection; got {section!r}")
+        field = section.model_fields.get("kind")
+        if field is None or field.default != cls.kind:
+            raise PartError(f"{name}: its section {section.__qualname__} must have "
+                            f"kind: Literal[{cls.kind!r}] = {cls.kind!r} (its default is "
+                            f"{None if field is None else field.default!r})")
+
+
+def _positional(fn) -> tuple[int, int | None]:
+    """(required, most) positional parameters of ``fn`` (``None``: any number)."""
+    params = inspect.signature(getattr(fn, "py_func", fn)).parameters.values()
+    if any(p.kind is p.VAR_POSITIONAL for p in params):
+        return 0, None
+    positional = [p for p in params if p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD)]
+    required = [p for p in positional if p.default is p.empty]
+    return len(required), len(positional)
+
+
+def _check_kernels(part: Part, *args) -> None:
+    """The part's kernels, from its kernel methods called with ``args``, take the positional
+    parameters its stage declares (:class:`PartError` naming the part)."""
+    cls = type(part)
+    for method, expected in cls.kernels.items():
+        if part.passthrough and method in cls.passthrough_kernels:
+            continue
+        try:
+            fn = getattr(part, method)(*args)
+        except ValueError:
+            continue  # a combination the part refuses (check_plant): never compiled
+        if not callable(fn):
+            raise PartError(f"{_name(cls)}: {method}() returned {fn!r}, not a kernel")
+        low, high = _positional(fn)
+        n = len(expected)
+        if n < low or (high is not None and n > high):
+            got = getattr(fn, "py_func", fn)
+            raise PartError(f"{_name(cls)}: {method}() returns "
+                            f"{got.__qualname__}{inspect.signature(got)}, which does not take "
+                            f"the {n} positional parameters of a {part.stage} kernel "
+                            f"({', '.join(expected)})")
+
+
+def _check_pairs(part: Part) -> None:
+    """The kernels of a part whose kernel methods take other parts (a controller takes the
+    plant), checked against every registered part they may be given."""
+    if part.stage == "controller":
+        for plant in registry.registered("plant").values():
+            _check_kernels(part, plant)
+    elif part.stage == "plant":
+        for controller in registry.registered("controller").values():
+            _check_kernels(controller, part)
+
+
+def register(part: Part) -> Part:
+    """Register a part under its stage and kind (a later registration of the same kind replaces
+    the earlier one). Returns the part, so a module can write ``PART = register(MyPart())``.
+    Refuses (:class:`PartError`) a part whose bundle type another registered part owns, or
+    whose kernels do not take the positional parameters of its stage."""
+    if not isinstance(part, Part):
+        raise PartError(f"register: {part!r} is not a part (an instance of a stage class)")
+    owner = registry.owner_of(part.params_type)
+    if owner is not None and (owner.stage, owner.kind) != (part.stage, part.kind):
+        raise PartError(f"{_name(type(part))}: its bundle type {part.params_type.__qualname__} "
+                        f"is already the bundle of {_name(type(owner))}; every part declares "
+                        f"a namedtuple class of its own")
+    if not part.kernel_args:
+        _check_kernels(part)
+    registry.add(part)
+    try:
+        _check_pairs(part)
+    except PartError:
+        registry.remove(part.stage, part.kind)
+        raise
+    return part
+
+
+def unregister(stage: str, kind: str) -> Part:
+    """Take the part ``kind`` of ``stage`` out of the registry (the engine's and the
+    configuration's: a scenario that selects it is then refused); returns it."""
+    try:
+        return registry.remove(stage, kind)
+    except KeyError:
+        raise KeyError(f"no {stage} part named {kind!r} is registered") from None
+
+
+def get(stage: str, kind: str) -> Part:
+    """The registered part of ``stage`` named ``kind``."""
+    return registry.lookup(stage, kind)
+
+
+def kinds(stage: str) -> tuple[str, ...]:
+    """Kinds registered for ``stage``, in registration order."""
+    return registry.kinds(stage)
+
+
+def part_of(params) -> Part:
+    """The part whose parameter bundle ``params`` is (Python path)."""
+    part = registry.owner_of(type(params))
+    if part is None:
+        raise KeyError(f"no registered part has the bundle type {type(params).__qualname__}")
+    return part
+
+
+def _part_of_type(numba_type) -> Part:
+    part = registry.owner_of(numba_type.instance_class)
+    if part is None:
+        raise KeyError(f"no registered part has the bundle type {numba_type}")
+    return part
 
 
 @kernel(forceinline=True)
@@ -279,52 +531,11 @@ def _no_actuator_diagnostics(p, t, u_cmd, x, work, u, out):
     """An actuators part that logs nothing."""
 
 
-_PARTS: dict[str, dict[str, Part]] = {stage: {} for stage in STAGES}
-_BY_TYPE: dict[type, Part] = {}
+@kernel(forceinline=True)
+def _no_controller_diagnostics(p, t, meas, trig, ref, z, work, plant_p, plant_work, u, out):
+    """A controller that logs nothing."""
 
 
-def register(part: Part) -> Part:
-    """Register a part under its stage and kind (a later registration of the same kind replaces
-    the earlier one). Returns the part, so a module can write ``PART = register(MyPart())``."""
-    if part.stage not in _PARTS:
-        raise ValueError(f"unknown stage {part.stage!r}; stages: {', '.join(STAGES)}")
-    if not part.kind:
-        raise ValueError(f"{type(part).__name__}: a part needs a kind")
-    old = _PARTS[part.stage].get(part.kind)
-    if old is not None:
-        _BY_TYPE.pop(old.params_type, None)
-    _PARTS[part.stage][part.kind] = part
-    _BY_TYPE[part.params_type] = part
-    register_kind(part.stage, part.kind, part.check_scenario)
-    if part.stage == "controller":
-        register_controller_section(part.kind, part.section)
-    return part
-
-
-def _builtin() -> None:
-    from quadpayload.core import builtin  # noqa: F401  (registers the package's parts)
-
-
-def get(stage: str, kind: str) -> Part:
-    """The registered part of ``stage`` named ``kind``."""
-    _builtin()
-    try:
-        return _PARTS[stage][kind]
-    except KeyError:
-        known = ", ".join(sorted(_PARTS.get(stage, {})))
-        raise KeyError(f"no {stage} part named {kind!r}; registered: {known}") from None
-
-
-def kinds(stage: str) -> tuple[str, ...]:
-    """Kinds registered for ``stage``, in registration order."""
-    _builtin()
-    return tuple(_PARTS[stage])
-
-
-def part_of(params) -> Part:
-    """The part whose parameter bundle ``params`` is (Python path)."""
-    return _BY_TYPE[type(params)]
-
-
-def _part_of_type(numba_type) -> Part:
-    return _BY_TYPE[numba_type.instance_class]
+@kernel(forceinline=True)
+def _no_plant_diagnostics(p, y, u, work, out):
+    """A plant that logs nothing."""

@@ -20,10 +20,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from quadpayload.config.registry import selected_parts
 from quadpayload.core import layout as L
 from quadpayload.core.plants.quadrotor import TRIG_WIDTH
 from quadpayload.core.reference import scenario_context
-from quadpayload.core.stages import STAGES, Diagnostic, Part, get
+from quadpayload.core.stages import STAGES, Diagnostic, Part
 
 Loop = namedtuple("Loop", STAGES)
 # ref: (N, NREF) reference rows; u: inputs of a continuous evaluation; u_held, rate_held: the
@@ -121,13 +122,8 @@ class Assembly:
 
 def parts_of(s) -> dict[str, Part]:
     """The registered part of every stage that scenario ``s`` selects."""
-    parts = {"reference": get("reference", "formation"),
-             "sensors": get("sensors", s.sensors.model),
-             "controller": get("controller", s.controller.kind),
-             "actuators": get("actuators", s.actuators.model),
-             "plant": get("plant", s.plant.model),
-             "environment": get("environment", s.environment.model)}
-    parts["controller"].check_plant(parts["plant"])
+    parts = selected_parts(s)
+    parts["controller"].check_plant(parts["plant"])  # also for a scenario built unvalidated
     return parts
 
 

@@ -177,6 +177,8 @@ class Rotors(Actuators):
     kind = "rotors"
     label = "rotor forces with limits and lag (eq. 2)"
     params_type = RotorsParams
+    saturates = True
+    faults = ("rotor",)
     diagnostics = (
         Diagnostic("rotor_force_cmd", N_ROTORS, units="N", dim="rotor", coords=ROTORS,
                    long_name="rotor forces commanded, after the saturation policy"),
@@ -214,6 +216,9 @@ class Rotors(Actuators):
     def initial_states(self, scenario, context):
         """Every rotor at a quarter of its quad's hover share (N)."""
         return np.full(self.n_states(scenario), hover_share(scenario) / N_ROTORS)
+
+    def force_limit(self, scenario):
+        return force_limit(scenario)
 
     def check_scenario(self, scenario):
         """Refuse rotors that cannot hold the hover load (f_max at most a quarter of the hover

@@ -148,6 +148,7 @@ class CablePlant(Plant):
     label = "P2, the cable plant"
     params_type = CableParams
     has_payload = True
+    faults = ("cable",)
     forces_depend_on_inputs = False
     diagnostics = (Diagnostic("tension", units="N", long_name="cable tension"),)
 
