@@ -293,14 +293,12 @@ class Geometric(Controller):
         rel = np.asarray(context["start_positions"], dtype=float) - start
         dist = np.linalg.norm(rel, axis=1)
         q_start = np.where(dist[:, None] > 1e-9, rel / np.maximum(dist, 1e-9)[:, None], qd)
-        from quadpayload.core.actuators.rotors import force_limit
-
         zeta = float(c.damping)
         wx, wq, wr = (float(c.payload_bandwidth), float(c.cable_bandwidth),
                       float(c.attitude_bandwidth))
         integral = bool(c.payload_integral)
         kx, kv = (3.0 * wx * wx, 3.0 * wx) if integral else (wx * wx, 2.0 * zeta * wx)
-        f_max = force_limit(s) if s.actuators.model != "ideal" else math.inf
+        f_max = get("actuators", s.actuators.model).force_limit(s)
         q = s.quadrotor
         return GeometricParams(
             quad=nominal_quad(s), n=n, traj=context["traj"],

@@ -47,7 +47,7 @@ from quadpayload.core.dispatch import plant_forces
 from quadpayload.core.numerics import kernel, solve_in_place
 from quadpayload.core.plants.paper import PaperPlant
 from quadpayload.core.plants.quadrotor import affine_terms
-from quadpayload.core.stages import Controller, register
+from quadpayload.core.stages import Controller, get, register
 
 
 class SMCKnownConfig(SurfaceControllerConfig):
@@ -219,7 +219,7 @@ class SMCKnown(Controller):
 
     def work(self, scenario, context):
         n = scenario.formation.n
-        dense = scenario.plant.model == "paper" and scenario.plant.force_mapping == "literal"
+        dense = get("plant", scenario.plant.model).dense_input_coupling(scenario)
         m = 2 * n if dense else 1
         return SMCKnownWork(**surface_work(n), gmodel=np.zeros((n, 4)), col_a=np.zeros(n),
                             col_b=np.zeros(n), col_c=np.zeros(n), u_solve=np.zeros((n, 4)),

@@ -31,7 +31,7 @@ from quadpayload.core.controllers.tracking import (
 )
 from quadpayload.core.numerics import kernel
 from quadpayload.core.plants.quadrotor import affine_terms, omega_r, quad_params
-from quadpayload.core.stages import Diagnostic
+from quadpayload.core.stages import Diagnostic, get
 
 GAIN_PROFILES = {"default": 5.0, "paper-magnitudes": 50.0}
 EtaLike = PositiveFloat | tuple[PositiveFloat, PositiveFloat, PositiveFloat, PositiveFloat]
@@ -122,11 +122,12 @@ class SurfaceControllerConfig(ControllerSection):
             raise ScenarioError(
                 f"controller.tilt.force_estimate: {est!r} is not available to controller "
                 f"{c.kind!r}; allowed: {', '.join(repr(e) for e in cls.force_estimates)}")
-        if est == "measured" and scenario.plant.model == "paper":
+        if est == "measured" and get("plant", scenario.plant.model).forces_depend_on_inputs:
             raise ScenarioError(
-                "controller.tilt.force_estimate: 'measured' needs a plant whose forces follow "
-                "from the state (a load cell on a cable); plant.model 'paper' has none; "
-                "allowed there: 'none', 'model' (smc_known)")
+                f"controller.tilt.force_estimate: 'measured' needs a plant whose forces follow "
+                f"from the state (a load cell on a cable); plant.model "
+                f"{scenario.plant.model!r} has none; allowed there: 'none', 'model' "
+                f"(smc_known)")
 
 
 # surface coefficients a_kj of eq. 13 (a13 = a14 = a43 = a44 = 0 are not stored), the reaching

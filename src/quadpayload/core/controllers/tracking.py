@@ -112,7 +112,7 @@ def extension_params(scenario, first_state: int, epsilon=(0.0,) * 4) -> Extensio
     """The extensions' bundle of ``scenario``: ``first_state`` is where their states start in
     the controller's (after the network weights); ``epsilon`` the switching gains that set the
     default super-twisting gains."""
-    from quadpayload.core.actuators.rotors import force_limit
+    from quadpayload.core.stages import get
 
     c = scenario.controller
     n = scenario.formation.n
@@ -131,7 +131,7 @@ def extension_params(scenario, first_state: int, epsilon=(0.0,) * 4) -> Extensio
                for e in epsilon)
     k2 = tuple(1.1 * e if tw is None or tw.k2 is None else float(tw.k2) for e in epsilon)
     q = scenario.quadrotor
-    f_max = (force_limit(scenario) if scenario.actuators.model != "ideal" else math.inf)
+    f_max = get("actuators", scenario.actuators.model).force_limit(scenario)
     return ExtensionParams(
         tilt=tilt, filter_rate=float(c.tilt.filter_rate) if tilt else 1.0,
         force_estimate=FORCE_ESTIMATES[c.tilt.force_estimate] if tilt else 0,

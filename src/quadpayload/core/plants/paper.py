@@ -130,6 +130,9 @@ class PaperPlant(Plant):
             weight=float(s.payload.mass * s.quadrotor.gravity), fx_src=fx, fy_src=fy,
             beta_cs=np.ascontiguousarray(np.stack([np.cos(beta), np.sin(beta)], axis=-1)))
 
+    def dense_input_coupling(self, scenario):
+        return scenario.plant.force_mapping == "literal"
+
     def hover_thrust(self, scenario):
         """Eq. 8 at hover: u1 = m g + m_L g - sin(alpha) (N - 1) u1, so (m + m_L) g /
         (1 + (N - 1) sin alpha) per quad (7.84 N for the paper's values, less than a quad's own
