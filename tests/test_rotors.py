@@ -24,6 +24,7 @@ from quadpayload.core.actuators.rotors import (
 from quadpayload.core.dispatch import actuate
 from quadpayload.core.plants.quadrotor import rotor_forces, rotor_inputs
 from quadpayload.core.stages import get
+from quadpayload.sim.metrics import ROTOR_METRICS
 from quadpayload.sim.results import RunStatus
 from quadpayload.sim.simulation import Rk4Run
 
@@ -230,7 +231,9 @@ def test_a_fast_rotor_lag_with_loose_limits_approaches_the_ideal_loop():
 def test_the_ideal_actuators_add_no_state_no_log_and_no_metric():
     r = simulate(load_scenario("paper-smc-known", {"sim.t_final": 0.1}))
     assert "rotor_force" not in r.to_dataset()
-    assert not any(k.startswith("rotor") for q in r.metrics()["quads"] for k in q)
+    # the rotor metrics (feasibility, a check of the demand, is there for every actuator)
+    assert not any(k in ROTOR_METRICS for q in r.metrics()["quads"] for k in q)
+    assert "rotor_out_of_range_share" in r.metrics()["feasibility"]
     a = Rk4Run(r.scenario).assembly
     assert a.n_act == 0 and a.y0.size == a.n_plant + a.n_z
 

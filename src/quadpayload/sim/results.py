@@ -224,13 +224,17 @@ def to_dataset(r: Result):
     return xr.Dataset(data_vars=data, coords=coords, attrs=attrs)
 
 
-# the variables kept in float64: the plant's states, the applied inputs and the references,
-# from which a run's trajectory and its errors are recomputed to the last bit; every other
-# float variable (the errors as logged, the controller's and the parts' diagnostics) is kept in
+# the variables kept in float64: the plant's states, the applied inputs, the references and
+# what the sensors gave the controller (truth + noise, compared with the states to the last
+# bit), from which a run's trajectory and its errors are recomputed exactly; every other float
+# variable (the errors as logged, the controller's and the parts' diagnostics) is kept in
 # float32, 7 significant digits, which halves the file
 FULL_PRECISION = frozenset({
     "position", "velocity", "attitude", "angular_rate", "payload_position", "payload_velocity",
-    "rotor_force", "u", "position_d", "velocity_d", "attitude_d", "payload_position_d"})
+    "rotor_force", "u", "position_d", "velocity_d", "attitude_d", "payload_position_d",
+    *(f"{kind}_{group}" for kind in ("measured", "sensor_bias")
+      for group in ("position", "velocity", "attitude", "rates")),
+    "measured_neighbour_offset"})
 DIAGNOSTIC_NOTE = "stored as float32 (a diagnostic; docs/conventions.md)"
 
 
