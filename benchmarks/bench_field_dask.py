@@ -29,9 +29,9 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
 from _results import write_results  # noqa: E402
 
-from quadpayload.study.field import COLUMNS, run_field_chunk  # noqa: E402
-from quadpayload.study.field_files import tables  # noqa: E402
-from quadpayload.study.field_plan import plan_field  # noqa: E402
+from quadpayload.study.field.files import tables  # noqa: E402
+from quadpayload.study.field.plan import plan_field  # noqa: E402
+from quadpayload.study.field.study import COLUMNS, run_field_chunk  # noqa: E402
 from quadpayload.sweep.execute import run_chunks  # noqa: E402
 
 

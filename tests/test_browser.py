@@ -19,7 +19,7 @@ import json
 import pytest
 from browser import Browser, find_browser
 
-from quadpayload.study.reproduce import reproduce
+from quadpayload.study.reproduce.study import reproduce
 
 pytest.importorskip("websocket", reason="websocket-client (the 'test' extra) drives Chromium")
 EXECUTABLE = find_browser()

@@ -12,9 +12,9 @@ from matplotlib.colors import to_hex
 from synthetic_runs import CLOSEST, CLOSEST_AT, synthetic_run
 
 from quadpayload.config.scenario import scenario_yaml
-from quadpayload.study.beyond import CARRYING_FIGURE, CARRYING_RUNS, beyond_sections
 from quadpayload.study.records import RunRecord
-from quadpayload.study.tasks import compare_task
+from quadpayload.study.reproduce.beyond import CARRYING_FIGURE, CARRYING_RUNS, beyond_sections
+from quadpayload.study.reproduce.tasks import compare_task
 from quadpayload.viz import compare, style
 from quadpayload.viz.captions import (
     COMPARISON_CAPTIONS,

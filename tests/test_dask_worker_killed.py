@@ -12,8 +12,8 @@ import pandas as pd
 import pytest
 from distributed.diagnostics.plugin import WorkerPlugin
 
-from quadpayload.study.field import run_field_study
-from quadpayload.study.field_plan import plan_field
+from quadpayload.study.field.plan import plan_field
+from quadpayload.study.field.study import run_field_study
 
 # the field study's end-to-end check's tiny study (tests/test_field_study.py): 8 runs
 TINY = {"controllers": ("smc-unknown", "smc-unknown-st"),

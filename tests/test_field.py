@@ -9,7 +9,7 @@ import pytest
 
 from quadpayload import load_scenario, simulate
 from quadpayload.core.actuators.rotors import force_limit
-from quadpayload.study.reproduce import reproduce
+from quadpayload.study.reproduce.study import reproduce
 
 FIELD = ["field-smc-known", "field-smc-unknown", "field-nsmc"]
 

@@ -12,10 +12,10 @@ import pandas as pd
 import pytest
 
 from quadpayload import load_scenario
-from quadpayload.study.field import run_field_study
-from quadpayload.study.field_outcomes import settle_time, windows
-from quadpayload.study.field_plan import AXIS_NAMES, CONTROLLERS, FIELD, axes, plan_field
-from quadpayload.study.field_summary import BLOCK, leaderboard_markdown
+from quadpayload.study.field.outcomes import settle_time, windows
+from quadpayload.study.field.plan import AXIS_NAMES, CONTROLLERS, FIELD, axes, plan_field
+from quadpayload.study.field.study import run_field_study
+from quadpayload.study.field.summary import BLOCK, leaderboard_markdown
 from quadpayload.study.render import markers
 
 DATA = Path(__file__).parent / "data"
@@ -185,7 +185,7 @@ def test_the_readme_leaderboard_is_the_stored_small_study():
 
 
 def test_the_readme_block_generator_rewrites_and_checks(tmp_path, capsys):
-    from quadpayload.study.field_summary import main
+    from quadpayload.study.field.summary import main
 
     study = tmp_path / "study"
     study.mkdir()

@@ -16,7 +16,7 @@ from matplotlib.figure import Figure
 
 from quadpayload.config.scenario import scenario_yaml
 from quadpayload.sim.store import load_result
-from quadpayload.study.claims import CLAIMS
+from quadpayload.study.reproduce.claims import CLAIMS
 from quadpayload.sweep.summary import SUMMARY_METRICS
 from quadpayload.viz import compare, formation, run_figures, sweep_plots, timeaxes
 from quadpayload.viz.captions import RUN_CAPTIONS, figure_caption

@@ -12,8 +12,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from quadpayload.study.intervals import median_interval, wilson_interval
-from quadpayload.study.leaderboard import (
+from quadpayload.study.field.intervals import median_interval, wilson_interval
+from quadpayload.study.field.leaderboard import (
     MEASURES,
     by_axis,
     check_paired,

@@ -19,7 +19,6 @@ import pytest
 from html_checks import check_self_contained, markdown_links
 
 from quadpayload.study import render
-from quadpayload.study.claims import CLAIMS, STEADY_ERRORS, evaluate_claims, judge_stored_claims
 from quadpayload.study.document import (
     BulletList,
     Document,
@@ -30,16 +29,22 @@ from quadpayload.study.document import (
     Table,
     claims_table,
 )
-from quadpayload.study.errata import BY_ID, ERRATA, TYPOS, docs_block
-from quadpayload.study.readme_table import (
+from quadpayload.study.records import RunRecord
+from quadpayload.study.reproduce.claims import (
+    CLAIMS,
+    STEADY_ERRORS,
+    evaluate_claims,
+    judge_stored_claims,
+)
+from quadpayload.study.reproduce.errata import BY_ID, ERRATA, TYPOS, docs_block
+from quadpayload.study.reproduce.readme_table import (
     BLOCK,
     COMPARISON_BLOCK,
     main,
     readme_claims_table,
     readme_comparison_table,
 )
-from quadpayload.study.records import RunRecord
-from quadpayload.study.reproduce import LITERAL_VARIANTS, study_runs
+from quadpayload.study.reproduce.study import LITERAL_VARIANTS, study_runs
 from quadpayload.study.verdicts import (
     NOT_EVALUATED,
     Claim,
@@ -199,7 +204,7 @@ def test_stored_claims_agree_with_the_stored_summary():
 def test_readme_claims_block_is_current():
     """README.md's block between <!-- claims:start --> and <!-- claims:end --> is the table
     of the stored full study's claims (rewrite it with
-    ``python -m quadpayload.study.readme_table RESULTS_DIR``)."""
+    ``python -m quadpayload.study.reproduce.readme_table RESULTS_DIR``)."""
     table = readme_claims_table(judge_stored_claims((DATA / "reproduce-claims.json")
                                                     .read_text()))
     readme = (ROOT / "README.md").read_text(encoding="utf-8")
@@ -251,7 +256,7 @@ def test_errata_ids_are_unique_and_the_literal_runs_come_from_them():
 
 def test_docs_errata_block_is_current():
     """docs/conventions.md's errata table is the errata records' (rewrite it with
-    ``python -m quadpayload.study.errata``)."""
+    ``python -m quadpayload.study.reproduce.errata``)."""
     docs = (ROOT / "docs" / "conventions.md").read_text(encoding="utf-8")
     assert render.replace_block(docs, "errata", docs_block()) == docs
     for e in ERRATA:
@@ -322,7 +327,7 @@ def _tilt_record(run_id: str, ex: float) -> RunRecord:
 
 
 def test_a_target_beyond_the_paper_is_met_or_not_met():
-    from quadpayload.study.beyond import TILT_P1, evaluate_beyond
+    from quadpayload.study.reproduce.beyond import TILT_P1, evaluate_beyond
 
     records = {r: _tilt_record(r, 0.004) for r in TILT_P1}
     row = evaluate_beyond(records)[0]
@@ -388,8 +393,8 @@ def test_the_findings_box_comes_before_the_contents(tmp_path):
 
 
 def test_key_findings_count_the_verdicts_and_name_what_fails():
-    from quadpayload.study.beyond import TARGET_VERDICTS, TILT_P1, evaluate_beyond
-    from quadpayload.study.findings import key_findings
+    from quadpayload.study.reproduce.beyond import TARGET_VERDICTS, TILT_P1, evaluate_beyond
+    from quadpayload.study.reproduce.findings import key_findings
 
     paper = evaluate_claims({"paper-smc-known": _record("paper-smc-known", [0.91] * 3,
                                                         [0.27] * 3)})
@@ -420,8 +425,8 @@ def _figured(run_id: str, *names: str) -> RunRecord:
 
 
 def test_a_claim_links_the_figures_of_the_runs_it_reads():
-    from quadpayload.study.claim_figures import claim_figure_paths, claim_figures
-    from quadpayload.study.claims import CHATTERING
+    from quadpayload.study.reproduce.claim_figures import claim_figure_paths, claim_figures
+    from quadpayload.study.reproduce.claims import CHATTERING
 
     records = {"paper-smc-known": _figured("paper-smc-known", "position_error", "inputs"),
                "paper-nsmc": _figured("paper-nsmc", "position_error"),
@@ -444,7 +449,7 @@ def test_the_report_opens_on_its_findings_and_links_each_claim(tmp_path):
     findings box under the title, each evaluated claim linking its figure, in Markdown to the
     file and in HTML to the figure in the page; compile and run time in their own columns."""
     from quadpayload.config.scenario import load_scenario, scenario_yaml
-    from quadpayload.study.report import write_report
+    from quadpayload.study.reproduce.report import write_report
 
     metrics = json.loads((DATA / "metrics-pinned.json").read_text())["five-quads"]
     rec = RunRecord("paper-smc-known", "paper", "SMC known", "paper-smc-known", {},

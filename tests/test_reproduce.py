@@ -26,11 +26,11 @@ from html_checks import check_self_contained, markdown_links
 
 from quadpayload import cli
 from quadpayload.sim.store import load_result
-from quadpayload.study.beyond import BEYOND_RUNS
-from quadpayload.study.claims import evaluate_claims, judge_stored_claims
 from quadpayload.study.records import RunRecord
-from quadpayload.study.reproduce import CHATTER_OVERRIDES, LITERAL_VARIANTS, study_runs
-from quadpayload.study.summary import SUMMARY_COLUMNS
+from quadpayload.study.reproduce.beyond import BEYOND_RUNS
+from quadpayload.study.reproduce.claims import evaluate_claims, judge_stored_claims
+from quadpayload.study.reproduce.study import CHATTER_OVERRIDES, LITERAL_VARIANTS, study_runs
+from quadpayload.study.reproduce.summary import SUMMARY_COLUMNS
 
 T_FINAL = 1.5
 RUNS = ["paper-smc-known", "paper-nsmc", "cable-nsmc", "chatter-smc-known",

@@ -23,7 +23,7 @@ import pytest
 import xarray as xr
 
 from quadpayload.config.scenario import load_scenario, shipped_ids
-from quadpayload.study.field_plan import plan_field
+from quadpayload.study.field.plan import plan_field
 
 pytestmark = pytest.mark.slow
 

@@ -11,7 +11,7 @@ import pytest
 from quadpayload import load_scenario, simulate
 from quadpayload.sim.metrics import compute_metrics, feasibility_text, safety_distance
 from quadpayload.study.records import RunRecord
-from quadpayload.study.summary import (
+from quadpayload.study.reproduce.summary import (
     NOT_SETTLED,
     SETTLED,
     STEADY_COLUMNS,
@@ -125,7 +125,7 @@ def test_the_pid_on_the_paper_plant_is_labelled_not_settled():
 def test_a_claim_about_the_whole_run_is_judged_on_the_whole_run():
     # the hybrid NSMC keeps the formation after the transient (3.23 m) but its quads pass
     # within 1.68 m during it: the distance target is over the whole run, so it is not met
-    from quadpayload.study.beyond import NSMC_TILT
+    from quadpayload.study.reproduce.beyond import NSMC_TILT
     from quadpayload.study.verdicts import Measurement, judge
 
     values = {"exy": 0.036, "ez": 0.0007, "exy_paper": 1.67, "after": 3.23, "whole": 1.68,
@@ -140,7 +140,7 @@ def test_a_claim_about_the_whole_run_is_judged_on_the_whole_run():
 def test_super_twisting_is_judged_on_the_input_it_makes():
     # 27x smoother than sat by total variation, yet u2 swings with a standard deviation of
     # 19 N over the last 20 s: smoother, not continuous
-    from quadpayload.study.beyond import TWISTING
+    from quadpayload.study.reproduce.beyond import TWISTING
     from quadpayload.study.verdicts import Measurement, judge
 
     values = {"tv_st": 2.7e3, "tv_sat": 7.2e4, "tv_sign": 7.3e4, "std_st": 19.2,
@@ -152,11 +152,12 @@ def test_super_twisting_is_judged_on_the_input_it_makes():
 
 def test_the_docs_table_of_runs_is_current_and_labels_the_limit_cycle():
     # docs/reproduction.md's table is the stored full study's summary.csv (rewrite it with
-    # `python -m quadpayload.study.readme_table RESULTS_DIR --readme docs/reproduction.md`)
+    # `python -m quadpayload.study.reproduce.readme_table RESULTS_DIR --readme
+    # docs/reproduction.md`)
     from pathlib import Path
 
     from quadpayload.study import render
-    from quadpayload.study.readme_table import RUNS_BLOCK, runs_table
+    from quadpayload.study.reproduce.readme_table import RUNS_BLOCK, runs_table
 
     root = Path(__file__).resolve().parents[1]
     table = runs_table((root / "tests" / "data" / "reproduce-summary.csv").read_text())

@@ -160,7 +160,7 @@ STUDY = ["study", "field", "--axes", "nominal", "--controllers", "smc-unknown,sm
 @pytest.fixture
 def tiny_study(monkeypatch):
     """``quadpayload study field`` plans TINY's repetitions and run length."""
-    import quadpayload.study.field_plan as field_plan
+    import quadpayload.study.field.plan as field_plan
 
     real = field_plan.plan_field
     monkeypatch.setattr(field_plan, "plan_field", lambda *a, **k: real(*a, **k, **TINY))

@@ -53,7 +53,7 @@ def add_reproduce(commands) -> None:
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
-    from quadpayload.study.reproduce import reproduce
+    from quadpayload.study.reproduce.study import reproduce
 
     only = [r.strip() for item in args.only for r in item.split(",") if r.strip()]
     make_out_folder(args.out)
@@ -75,7 +75,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         raise CliError(str(exc)) from None
     except OSError as exc:
         raise CliError(f"--out {args.out}: cannot write the study: {exc}") from None
-    from quadpayload.study.summary import summary_table_text
+    from quadpayload.study.reproduce.summary import summary_table_text
 
     print(summary_table_text(study.records))
     print()

@@ -1,6 +1,6 @@
 """``quadpayload study field --out DIR``: the Monte Carlo field study (every controller under
 every condition axis, paired draws) with its leaderboard, figures and report
-(quadpayload.study.field, docs/field-study.md)."""
+(quadpayload.study.field.study, docs/field-study.md)."""
 
 from __future__ import annotations
 
@@ -20,7 +20,7 @@ def _labels(text: str) -> tuple[str, ...]:
 
 
 def add_study(commands) -> None:
-    from quadpayload.study.field_sizes import SIZES  # plain data: --help stays fast
+    from quadpayload.study.field.sizes import SIZES  # plain data: --help stays fast
 
     p = commands.add_parser(
         "study", help="the field study: which controller carries the payload, how reliably",
@@ -47,8 +47,8 @@ def add_study(commands) -> None:
 
 
 def cmd_study(args: argparse.Namespace) -> int:
-    from quadpayload.study.field import run_field_study
-    from quadpayload.study.field_plan import plan_field
+    from quadpayload.study.field.plan import plan_field
+    from quadpayload.study.field.study import run_field_study
     from quadpayload.sweep import SweepError
 
     try:
@@ -79,7 +79,7 @@ def cmd_study(args: argparse.Namespace) -> int:
     if "overall" in outcome.files:
         import pandas as pd
 
-        from quadpayload.study.field_summary import leaderboard_text
+        from quadpayload.study.field.summary import leaderboard_text
 
         print()
         print(leaderboard_text(pd.read_csv(outcome.files["overall"])))

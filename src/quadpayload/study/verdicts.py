@@ -6,9 +6,9 @@ its parts (each a small named rule with the reason it gives when it holds and wh
 and the rule that turns the parts into a verdict. Evaluating a claim is two steps:
 :func:`measure` reads the numbers from the runs (a :class:`Measurement`, which ``claims.json``
 stores), :func:`judge` applies the rules to them. The paper's claims are the records of
-:mod:`quadpayload.study.claims`; a later study (an extension, a Monte Carlo field study) writes
-its own records with the same pieces, adding a :class:`Read` kind, a derivation or a rule where
-it needs one.
+:mod:`quadpayload.study.reproduce.claims`; a later study (an extension, a Monte Carlo field
+study) writes its own records with the same pieces, adding a :class:`Read` kind, a derivation
+or a rule where it needs one.
 
 Reason and "ours" templates are ``str.format`` templates over the measured values, the paper's
 values as ``paper_<key>`` and the tolerances as ``tol_<key>``; a list of numbers formats each

@@ -1,8 +1,9 @@
 """Figures of a Monte Carlo field study's runs table (one row per run: ``controller``, ``axis``,
 ``condition``, ``level``, ``draw``, ``run_id``, ``status``, ``success`` and the measures of
-:data:`MEASURE_LABELS`): the success rate of every controller in every condition as a heat map,
-the distribution of a measure per controller as box plots, and per numeric condition axis the
-success rate and a measure's median with its interquartile band against the axis' level.
+:data:`quadpayload.sim.names.MEASURES`): the success rate of every controller in every
+condition as a heat map, the distribution of a measure per controller as box plots, and per
+numeric condition axis the success rate and a measure's median with its interquartile band
+against the axis' level.
 
 A run that did not complete carries NaN measures; the distributions and the medians use the
 completed runs with a finite value, the success rates every run of a cell. Colour is the
@@ -23,6 +24,7 @@ from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
+from quadpayload.sim.names import AXES, MEASURES
 from quadpayload.viz.presentation import controller_look
 from quadpayload.viz.style import (
     EXTRA_COLORS,
@@ -38,38 +40,7 @@ from quadpayload.viz.style import (
 
 COMPLETED = "completed"
 # the condition axes in the order the study lists them (an unlisted axis follows, as it comes)
-AXIS_ORDER = ("nominal", "payload_mass", "mismatch", "wind", "sensing", "rotor_fault",
-              "n_quads", "trajectory")
-AXIS_NAMES = {"nominal": "nominal", "payload_mass": "payload mass", "mismatch": "model mismatch",
-              "wind": "wind", "sensing": "sensing", "rotor_fault": "rotor fault",
-              "n_quads": "number of quads", "trajectory": "trajectory"}
-# the x label of a numeric axis' level (the ticks name the conditions)
-LEVEL_LABELS = {
-    "payload_mass": "payload mass [kg]",
-    "mismatch": "model mismatch level [-]",
-    "wind": "wind intensity [-] (0 none, 1 light, 2 moderate, 3 severe)",
-    "sensing": "sensing degradation level [-]",
-    "rotor_fault": "rotor fault level [-]",
-    "n_quads": "number of quads N [-]",
-}
-# every measure of the runs table: name and unit
-MEASURE_LABELS = {
-    "payload_rms_m": "payload RMS tracking error [m]",
-    "payload_steady_m": "payload steady tracking error [m]",
-    "formation_rms_m": "formation RMS error [m]",
-    "min_separation_m": "smallest quad-quad separation [m]",
-    "saturation_share": "share of rotor commands saturated [-]",
-    "thrust_impulse_ns": "team thrust impulse, integral of sum u1 dt [N s]",
-    "chattering": "chattering: total variation of u2, u3 [N/s]",
-    "settle_time_s": "settling time [s]",
-}
-# the short y label of each
-MEASURE_AXES = {
-    "payload_rms_m": "RMS |e| [m]", "payload_steady_m": "steady |e| [m]",
-    "formation_rms_m": "RMS error [m]", "min_separation_m": "distance [m]",
-    "saturation_share": "share [-]", "thrust_impulse_ns": "impulse [N s]", "chattering": "TV [N/s]",
-    "settle_time_s": "time [s]",
-}
+AXIS_ORDER = tuple(AXES)
 MAIN_MEASURES = ("payload_rms_m", "formation_rms_m", "saturation_share", "thrust_impulse_ns")
 DEGRADATION_MEASURE = "payload_rms_m"
 MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*")
@@ -82,17 +53,17 @@ DECADES_FOR_LOG = 2.0         # a positive measure spanning this many decades is
 
 def measure_label(measure: str) -> str:
     """A measure's name and unit (the column name where none is listed)."""
-    return MEASURE_LABELS.get(measure, measure)
+    return MEASURES[measure].label if measure in MEASURES else measure
 
 
 def measure_axis(measure: str) -> str:
     """A measure's short y label with its unit."""
-    return MEASURE_AXES.get(measure, measure)
+    return MEASURES[measure].axis if measure in MEASURES else measure
 
 
 def axis_name(axis: str) -> str:
     """A condition axis in words."""
-    return AXIS_NAMES.get(axis, axis.replace("_", " "))
+    return AXES[axis].words if axis in AXES else axis.replace("_", " ")
 
 
 # --- the table's order and the controllers' looks --------------------------------------------
@@ -360,7 +331,8 @@ def degradation_curves(runs: pd.DataFrame, axis: str, measure: str = DEGRADATION
     if use_log:
         log_axis(bottom)
     bottom.set_xticks(xs, ticks, rotation=20 if len(xs) > 5 else 0)
-    bottom.set_xlabel(LEVEL_LABELS.get(axis, f"{axis_name(axis)} level [-]"))
+    level = AXES[axis].level if axis in AXES else None
+    bottom.set_xlabel(level or f"{axis_name(axis)} level [-]")
     draws = _draws(rows.groupby(["controller", "condition"])["draw"].nunique())
     handles, labels = _legend(styles)
     header(fig, f"field study: degradation with {axis_name(axis)}",

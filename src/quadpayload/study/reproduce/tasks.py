@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 if TYPE_CHECKING:
-    from quadpayload.study.reproduce import RunSpec
+    from quadpayload.study.reproduce.study import RunSpec
 
 
 def _error_growth(ds) -> float | None:

@@ -1,8 +1,8 @@
 """The README's generated tables: the claims (claim | ours | verdict), judged again from a
 study's ``claims.json``, and the comparison of every controller, from its ``comparison.csv``.
 
-``python -m quadpayload.study.readme_table RESULTS_DIR [--check] [--readme README.md]`` rewrites
-the blocks between ``<!-- claims:start -->`` / ``<!-- claims:end -->`` and
+``python -m quadpayload.study.reproduce.readme_table RESULTS_DIR [--check] [--readme
+README.md]`` rewrites the blocks between ``<!-- claims:start -->`` / ``<!-- claims:end -->`` and
 ``<!-- comparison:start -->`` / ``<!-- comparison:end -->`` of the README from what
 ``quadpayload reproduce`` wrote to RESULTS_DIR, or with ``--check`` exits 1 when one is out of
 date; with ``--readme docs/reproduction.md``, that page's table of every run
@@ -19,11 +19,11 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from quadpayload.sim.metrics import feasibility_text, percent
-from quadpayload.study.beyond import read_comparison_csv
-from quadpayload.study.claims import judge_stored_claims
 from quadpayload.study.document import Table, claims_table
 from quadpayload.study.render import markdown_blocks, update_blocks_main
-from quadpayload.study.summary import fmt, tv_max, verdict_text
+from quadpayload.study.reproduce.beyond import read_comparison_csv
+from quadpayload.study.reproduce.claims import judge_stored_claims
+from quadpayload.study.reproduce.summary import fmt, tv_max, verdict_text
 from quadpayload.study.verdicts import ClaimResult
 
 BLOCK = "claims"
@@ -100,7 +100,7 @@ def readme_comparison_block(results_dir: str | Path) -> str:
 
 def main(argv: Sequence[str] | None = None) -> int:
     return update_blocks_main(
-        argv, "python -m quadpayload.study.readme_table",
+        argv, "python -m quadpayload.study.reproduce.readme_table",
         "rewrite the claims and comparison tables of the README from a study's claims.json "
         "and comparison.csv", "the output folder of `quadpayload reproduce`",
         lambda folder: {BLOCK: lambda: readme_block(folder),

@@ -11,15 +11,15 @@ Runs (ids are the folder names under the output folder):
   errata, paper claims, the three paper scenarios with a 100 Hz zero-order-hold controller and the
   ``paper-magnitudes`` gains (eta = eps = 50);
 - ``tilt-*``, ``cable-*-tilt``, ``cable-smc-unknown-integral``, ``chatter-smc-unknown-sign``,
-  ``chatter-smc-unknown-st``: the controllers beyond the paper (:mod:`quadpayload.study.beyond`;
-  ``beyond=False`` skips them);
+  ``chatter-smc-unknown-st``: the controllers beyond the paper
+  (:mod:`quadpayload.study.reproduce.beyond`; ``beyond=False`` skips them);
 - with ``literal=True``, one ``literal-*`` run per printed choice that docs/errata.md corrects (R7,
 R14,
   R13, R2, R5), each ``paper-nsmc`` with only that choice switched back to the print (the
-  overrides and texts are those of :mod:`quadpayload.study.errata`).
+  overrides and texts are those of :mod:`quadpayload.study.reproduce.errata`).
 
-The worker tasks are in :mod:`quadpayload.study.tasks`, the files of the summary and the report
-in :mod:`quadpayload.study.report`.
+The worker tasks are in :mod:`quadpayload.study.reproduce.tasks`, the files of the summary and
+the report in :mod:`quadpayload.study.reproduce.report`.
 
 Output folder::
 
@@ -61,19 +61,19 @@ from typing import Any
 
 from quadpayload.config.scenario import load_scenario, scenario_yaml
 from quadpayload.sim.store import package_version
-from quadpayload.study.beyond import (
+from quadpayload.study.records import RunRecord
+from quadpayload.study.reproduce.beyond import (
     BEYOND_FIGURES,
     BEYOND_RUNS,
     CARRYING_RUNS,
     CHATTER,
     FIELD_RUNS,
 )
-from quadpayload.study.claims import evaluate_claims
-from quadpayload.study.errata import BY_ID, Erratum
-from quadpayload.study.records import RunRecord
-from quadpayload.study.report import write_report
-from quadpayload.study.summary import summary_table_text
-from quadpayload.study.tasks import compare_task, run_task, share_plotly_js, warm_up
+from quadpayload.study.reproduce.claims import evaluate_claims
+from quadpayload.study.reproduce.errata import BY_ID, Erratum
+from quadpayload.study.reproduce.report import write_report
+from quadpayload.study.reproduce.summary import summary_table_text
+from quadpayload.study.reproduce.tasks import compare_task, run_task, share_plotly_js, warm_up
 
 CHATTER_OVERRIDES: dict[str, Any] = {"sim.control": "sampled", "sim.control_rate": 100,
                                      "controller.gains": "paper-magnitudes",

@@ -4,10 +4,10 @@ runs' records and metrics, and the files it is written to: ``summary.csv``, ``cl
 
 Nothing here is a number typed in by hand: every "ours" is taken from a run's ``metrics.json``
 (``metrics.compute_metrics``) or from its resolved scenario, every verdict is given by the
-claims' rules (:mod:`quadpayload.study.claims`), the key findings at the top are drawn from
-those verdicts (:mod:`quadpayload.study.findings`), and the errata are those of
-:mod:`quadpayload.study.errata`, so a change of the model or of the controllers changes the
-report.
+claims' rules (:mod:`quadpayload.study.reproduce.claims`), the key findings at the top are
+drawn from those verdicts (:mod:`quadpayload.study.reproduce.findings`), and the errata are
+those of :mod:`quadpayload.study.reproduce.errata`, so a change of the model or of the
+controllers changes the report.
 """
 
 from __future__ import annotations
@@ -20,16 +20,6 @@ from typing import Any
 from quadpayload.sim.metrics import feasibility_text
 from quadpayload.sim.store import atomic_write
 from quadpayload.study import render
-from quadpayload.study.beyond import (
-    BEYOND_CLAIMS,
-    TARGET_VERDICTS,
-    beyond_sections,
-    comparison_csv_text,
-    comparison_rows,
-    evaluate_beyond,
-)
-from quadpayload.study.claim_figures import claim_figures
-from quadpayload.study.claims import CLAIMS, evaluate_claims
 from quadpayload.study.document import (
     BulletList,
     Document,
@@ -42,10 +32,20 @@ from quadpayload.study.document import (
     toned_table,
     verdict_tone,
 )
-from quadpayload.study.errata import BY_ID, ERRATA_HEADER, TYPOS, errata_rows
-from quadpayload.study.findings import key_findings
 from quadpayload.study.records import RunRecord, overrides_text
-from quadpayload.study.summary import (
+from quadpayload.study.reproduce.beyond import (
+    BEYOND_CLAIMS,
+    TARGET_VERDICTS,
+    beyond_sections,
+    comparison_csv_text,
+    comparison_rows,
+    evaluate_beyond,
+)
+from quadpayload.study.reproduce.claim_figures import claim_figures
+from quadpayload.study.reproduce.claims import CLAIMS, evaluate_claims
+from quadpayload.study.reproduce.errata import BY_ID, ERRATA_HEADER, TYPOS, errata_rows
+from quadpayload.study.reproduce.findings import key_findings
+from quadpayload.study.reproduce.summary import (
     fmt,
     summary_csv_text,
     summary_rows,

@@ -14,27 +14,10 @@ import math
 import numpy as np
 
 from quadpayload.sim.metrics import min_pairwise_distance, rms, total_variation_rate
+from quadpayload.sim.names import MEASURES
 
 SUCCESS_PAYLOAD_RMS_M = 0.5     # payload RMS position error after the transient [m]
 SAFETY_DISTANCE_M = 1.0         # between two quads' centres after the transient [m]
-
-# name -> (unit, what it is); the order of the runs table's columns
-MEASURES = {
-    "payload_rms_m": ("m", "RMS of the payload's position error norm after the transient"),
-    "payload_steady_m": ("m", "norm of the payload's mean position error over the steady "
-                              "window"),
-    "formation_rms_m": ("m", "RMS of the quads' position error norms after the transient"),
-    "min_separation_m": ("m", "smallest distance between two quads after the transient"),
-    "saturation_share": ("1", "largest share of a quad's logged samples with a rotor at a "
-                              "limit"),
-    "thrust_impulse_ns": ("N s", "the team's thrust integrated over the run, int sum_i u1_i dt "
-                                 "(the energy proxy of the issue)"),
-    "chattering": ("N/s", "total variation per second of u2 and u3 after the transient, mean "
-                          "over quads and the two inputs"),
-    "settle_time_s": ("s", "time from which the payload error norm stays within the success "
-                           "bound (NaN: never)"),
-}
-
 
 def windows(t_final: float) -> tuple[float, float]:
     """(end of the transient, start of the steady window) [s] of a run of ``t_final`` s."""

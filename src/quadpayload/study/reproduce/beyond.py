@@ -2,10 +2,10 @@
 their runs in the study, their claims (targets, not the paper's values) and the comparison of
 every controller on P1 and P2.
 
-The runs are data (:data:`BEYOND_RUNS`); :mod:`quadpayload.study.reproduce` turns them into its
-run list, the report calls :func:`beyond_sections`. The comparison table is also written as
+The runs are data (:data:`BEYOND_RUNS`); :mod:`quadpayload.study.reproduce.study` turns them
+into its run list, the report calls :func:`beyond_sections`. The comparison table is also written as
 ``comparison.csv``, which the README's comparison block is generated from
-(:mod:`quadpayload.study.readme_table`).
+(:mod:`quadpayload.study.reproduce.readme_table`).
 """
 
 from __future__ import annotations
@@ -17,10 +17,10 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from quadpayload.sim.metrics import feasibility_text
-from quadpayload.study.claim_figures import claim_figures
 from quadpayload.study.document import Paragraph, Section, claims_table, toned_table
 from quadpayload.study.records import RunRecord
-from quadpayload.study.summary import (
+from quadpayload.study.reproduce.claim_figures import claim_figures
+from quadpayload.study.reproduce.summary import (
     FEASIBILITY_COLUMNS,
     NOT_SETTLED,
     fmt,

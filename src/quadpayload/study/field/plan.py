@@ -21,7 +21,8 @@ import numpy as np
 
 from quadpayload.config.scenario import load_scenario, scenario_yaml
 from quadpayload.config.schema import Scenario
-from quadpayload.study.field_sizes import SIZES
+from quadpayload.sim.names import AXES
+from quadpayload.study.field.sizes import SIZES
 
 # the field conditions every run starts from (docs/model.md): the cable plant, the 1 kg frame,
 # rotors with limits and lag, mocap sensing, moderate Dryden turbulence over a 2 m/s mean wind,
@@ -81,8 +82,7 @@ class Level:
 
 
 WIND_LEVELS = ("none", "light", "moderate", "severe")
-AXIS_NAMES = ("nominal", "payload_mass", "mismatch", "wind", "sensing", "rotor_fault", "n_quads",
-              "trajectory")
+AXIS_NAMES = tuple(AXES)
 
 
 def _wind(intensity: str) -> dict:

@@ -3,10 +3,11 @@ what the code does instead and the switch back to the print, the typos fixed wit
 and, for each printed choice the study runs (``reproduce --literal``), the run, its override
 and the outcome docs/errata.md expects of it.
 
-The report's tables, the paper-literal runs of :mod:`quadpayload.study.reproduce` and the table
-in ``docs/conventions.md`` (between ``<!-- errata:start -->`` and ``<!-- errata:end -->``) are
-all drawn from :data:`ERRATA` and :data:`TYPOS`;
-``python -m quadpayload.study.errata [--check] [DOCS]`` rewrites (or checks) the docs' block.
+The report's tables, the paper-literal runs of :mod:`quadpayload.study.reproduce.study` and the
+table in ``docs/conventions.md`` (between ``<!-- errata:start -->`` and
+``<!-- errata:end -->``) are all drawn from :data:`ERRATA` and :data:`TYPOS`;
+``python -m quadpayload.study.reproduce.errata [--check] [DOCS]`` rewrites (or checks) the
+docs' block.
 """
 
 from __future__ import annotations
@@ -141,9 +142,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Rewrite (or with ``--check`` only compare) the errata block of the docs."""
     from quadpayload.study.render import update_block
 
-    p = argparse.ArgumentParser(prog="python -m quadpayload.study.errata",
+    p = argparse.ArgumentParser(prog="python -m quadpayload.study.reproduce.errata",
                                 description="rewrite the errata block of docs/conventions.md "
-                                            "from quadpayload.study.errata")
+                                            "from quadpayload.study.reproduce.errata")
     p.add_argument("docs", nargs="?", default="docs/conventions.md", type=Path)
     p.add_argument("--check", action="store_true",
                    help="only check that the block is current (exit 1 if not)")

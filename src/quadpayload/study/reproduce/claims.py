@@ -42,7 +42,7 @@ from quadpayload.study.verdicts import (
 CHATTER_TV = 100.0   # N/s: total variation per second above which an input chatters
 NEAR_ZERO = 0.05     # m: a steady error this small counts as "about zero"
 
-# the runs the claims read (ids of quadpayload.study.reproduce.study_runs)
+# the runs the claims read (ids of quadpayload.study.reproduce.study.study_runs)
 KNOWN, UNKNOWN, NSMC = "paper-smc-known", "paper-smc-unknown", "paper-nsmc"
 CABLE_KNOWN = "cable-smc-known"
 CHATTER_KNOWN, CHATTER_UNKNOWN, CHATTER_NSMC = ("chatter-smc-known", "chatter-smc-unknown",

@@ -1,7 +1,7 @@
 """The field study's overall leaderboard in short form: as text (``quadpayload study field``
 prints it) and as the README's Markdown block.
 
-``python -m quadpayload.study.field_summary STUDY_DIR [--check] [--readme README.md]``
+``python -m quadpayload.study.field.summary STUDY_DIR [--check] [--readme README.md]``
 rewrites the block between ``<!-- field:start -->`` / ``<!-- field:end -->`` of the README from
 the study's ``overall.csv``, or with ``--check`` exits 1 when it is out of date.
 """
@@ -50,7 +50,7 @@ def leaderboard_markdown(overall: pd.DataFrame) -> str:
 
 def main(argv: Sequence[str] | None = None) -> int:
     return update_blocks_main(
-        argv, "python -m quadpayload.study.field_summary",
+        argv, "python -m quadpayload.study.field.summary",
         "rewrite the README's field-study leaderboard from a study's overall.csv",
         "the output folder of `quadpayload study field`",
         lambda folder: {BLOCK: lambda: leaderboard_markdown(pd.read_csv(folder / "overall.csv"))})

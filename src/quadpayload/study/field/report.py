@@ -12,15 +12,11 @@ from pathlib import Path
 
 import pandas as pd
 
+from quadpayload.sim.names import AXES, MEASURES
 from quadpayload.study.document import BAD, GOOD, Document, Figure, Paragraph, Section, Table
-from quadpayload.study.field_outcomes import (
-    MEASURES,
-    SAFETY_DISTANCE_M,
-    SUCCESS_PAYLOAD_RMS_M,
-    windows,
-)
-from quadpayload.study.field_plan import FieldPlan
-from quadpayload.study.field_summary import significant
+from quadpayload.study.field.outcomes import SAFETY_DISTANCE_M, SUCCESS_PAYLOAD_RMS_M, windows
+from quadpayload.study.field.plan import FieldPlan
+from quadpayload.study.field.summary import significant
 
 TITLE = "Field study: which controller carries the payload, and how reliably"
 PAGE_TITLE = "quadpayload field study"
@@ -117,8 +113,8 @@ def findings(plan: FieldPlan, runs: pd.DataFrame, board: pd.DataFrame,
         if len(finite):
             low = finite.loc[finite[f"{measure}_median"].idxmin()]
             value = low[f"{measure}_median"]
-            shown = (f"{value:.1%} of the samples" if MEASURES[measure][0] == "1"
-                     else f"{significant(value)} {MEASURES[measure][0]}")
+            shown = (f"{value:.1%} of the samples" if MEASURES[measure].unit == "1"
+                     else f"{significant(value)} {MEASURES[measure].unit}")
             out.append(f"The least {what}: {low['controller']} (median {shown} over its "
                        f"completed runs; success {low['success_rate']:.0%}).")
     return out
@@ -163,7 +159,7 @@ def _worst(plan: FieldPlan, worst: pd.DataFrame) -> Section:
 def build_field_report(plan: FieldPlan, runs: pd.DataFrame, tables: dict[str, pd.DataFrame],
                        figures: Sequence[Path]) -> Document:
     """The report of a finished field study (``tables`` from :func:`field_files.tables`)."""
-    from quadpayload.study.field import reference_of
+    from quadpayload.study.field.study import reference_of
 
     reference = reference_of(plan)
     board, overall = tables["leaderboard"], tables["overall"]
@@ -181,7 +177,7 @@ def build_field_report(plan: FieldPlan, runs: pd.DataFrame, tables: dict[str, pd
         Section("Figures", [Figure(str(p).replace("\\", "/"), _caption(p)) for p in figures
                             if str(p).endswith(".png")]),
         Section("Measures", [Table(("measure", "unit", "definition"),
-                                   [(m, u, d) for m, (u, d) in MEASURES.items()])]),
+                                   [(m, x.unit, x.description) for m, x in MEASURES.items()])]),
     ]
     return Document(TITLE, [Paragraph(
         "A Monte Carlo study the paper did not run: every controller of the package under the "
@@ -195,10 +191,12 @@ def _caption(path: Path) -> str:
         return "Success rate per controller and cell (successful / all runs in each cell)"
     if stem.startswith("field-dist-"):
         measure = stem.removeprefix("field-dist-")
-        unit, what = MEASURES.get(measure, ("", measure))
+        m = MEASURES.get(measure)
+        what, unit = (m.description, m.unit) if m is not None else (measure, "")
         return f"Distribution per controller and axis of the {what} [{unit}], completed runs"
     if stem.startswith("field-degradation-"):
-        axis = stem.removeprefix("field-degradation-").replace("_", " ")
+        name = stem.removeprefix("field-degradation-")
+        axis = AXES[name].words if name in AXES else name.replace("_", " ")
         return (f"Along the {axis} axis: success rate, and the median payload RMS error with "
                 f"its interquartile range")
     return stem

@@ -1,4 +1,4 @@
-"""Running the field study: the runs of a :class:`~quadpayload.study.field_plan.FieldPlan` in
+"""Running the field study: the runs of a :class:`~quadpayload.study.field.plan.FieldPlan` in
 resumable chunks (in this process or on Dask, :func:`quadpayload.sweep.execute.run_chunks`),
 one row of outcomes per run, and, once every run is done, the study's files: ``runs.parquet``,
 ``leaderboard.csv`` (per controller and cell), ``overall.csv``, ``figures/`` and the report
@@ -16,8 +16,8 @@ from typing import Any
 import pandas as pd
 
 from quadpayload.sim.lock import folder_lock
-from quadpayload.study.field_outcomes import MEASURES, outcomes
-from quadpayload.study.field_plan import REFERENCE, FieldPlan
+from quadpayload.study.field.outcomes import MEASURES, outcomes
+from quadpayload.study.field.plan import REFERENCE, FieldPlan
 from quadpayload.sweep.execute import run_chunks, simulate_rows
 
 COLUMNS = ["run_id", "controller", "axis", "condition", "level", "draw", "seed", "status",
@@ -68,7 +68,7 @@ def run_field_study(plan: FieldPlan, out: str | Path, *, scheduler: Any = None,
                           progress=progress)
         files: dict[str, Path] = {}
         if done.complete:
-            from quadpayload.study.field_files import write_field_files
+            from quadpayload.study.field.files import write_field_files
 
             files = write_field_files(out, done.table, plan, report=report)
     return FieldOutcome(runs=done.table, complete=done.complete, files=files,

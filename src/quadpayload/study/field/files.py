@@ -10,8 +10,8 @@ from pathlib import Path
 import pandas as pd
 
 from quadpayload.sim.store import atomic_write, atomic_write_text
-from quadpayload.study.field_plan import FieldPlan
-from quadpayload.study.leaderboard import leaderboard, overall, rank
+from quadpayload.study.field.leaderboard import leaderboard, overall, rank
+from quadpayload.study.field.plan import FieldPlan
 from quadpayload.sweep.store import STATUS_COMPLETED
 
 
@@ -39,7 +39,7 @@ def tables(runs: pd.DataFrame, reference: str | None) -> dict[str, pd.DataFrame]
 def write_field_files(out: Path, runs: pd.DataFrame, plan: FieldPlan,
                       report: bool = True) -> dict[str, Path]:
     """Every file of the finished study ``plan`` with runs table ``runs`` into ``out``."""
-    from quadpayload.study.field import reference_of
+    from quadpayload.study.field.study import reference_of
     from quadpayload.viz.field_plots import write_field_figures
 
     made = tables(runs, reference_of(plan))
@@ -50,7 +50,7 @@ def write_field_files(out: Path, runs: pd.DataFrame, plan: FieldPlan,
     figures = write_field_figures(runs, out / "figures")
     if report:
         from quadpayload.study import render
-        from quadpayload.study.field_report import PAGE_TITLE, build_field_report
+        from quadpayload.study.field.report import PAGE_TITLE, build_field_report
 
         doc = build_field_report(plan, runs, made, [p.relative_to(out) for p in figures])
         files["report_md"] = atomic_write_text(out / "report.md", render.markdown(doc))
