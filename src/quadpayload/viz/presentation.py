@@ -23,7 +23,7 @@ from quadpayload.viz.style import CONTROLLER_COLORS
 @dataclass(frozen=True)
 class PaperMark:
     """A value the paper reports, drawn on the matching figure so a claim can be checked by
-    eye (the same numbers are the claims' ``paper_values``, study.claims).
+    eye (the same numbers are the claims' ``paper_values``, study/reproduce/claims.py).
 
     figure, panel : the run figure (a key of ``run_figures.RUN_FIGURES``) and its row
     low, high : a band; ``low == high`` is a line
