@@ -109,3 +109,31 @@ def test_a_broken_plugin_is_one_line_and_exit_2(installed, tmp_path):
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and "part plugin 'broken'" in lines[0]
     assert "no rotors here" in lines[0]
+
+
+# the field study with the installed controller as a contestant, on the workers of a Dask
+# LocalCluster (processes that import quadpayload and find the plugin on their own)
+FIELD_PROBE = """
+import sys
+import pandas as pd
+from dask.distributed import Client, LocalCluster
+from quadpayload.study.field.plan import plan_field
+from quadpayload.study.field.study import run_field_study
+plan = plan_field("small", controllers=("pd_hover", "pid"), axes_kept=("nominal",),
+                  repetitions=1, t_final=1.0)
+with LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                  dashboard_address=None) as cluster, Client(cluster) as client:
+    outcome = run_field_study(plan, sys.argv[1], scheduler=client, workers=1, progress=False,
+                              report=False)
+runs = pd.read_parquet(sys.argv[1] + "/runs.parquet")
+print(outcome.complete, sorted(runs["controller"]), int(runs["status"].eq("completed").sum()))
+"""
+
+
+@pytest.mark.slow   # a Dask LocalCluster and two field-condition loops compiled from cold
+def test_the_field_study_takes_the_installed_controller_on_dask_workers(installed, tmp_path):
+    done = subprocess.run([sys.executable, "-c", FIELD_PROBE, str(tmp_path / "field")],
+                          env=_env(installed), capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr[-3000:]
+    line = done.stdout.strip().splitlines()[-1]
+    assert line.startswith("True ['pd_hover', 'pid']"), line

@@ -39,7 +39,8 @@ def add_study(commands) -> None:
                         f"cluster)")
     p.add_argument("--seed", type=int, default=1, help="the study's seed (default 1)")
     p.add_argument("--controllers", type=_labels, default=None, metavar="A,B",
-                   help="only these controllers (study labels, e.g. nsmc,geometric)")
+                   help="only these controllers: study labels (e.g. nsmc,geometric) or any "
+                        "registered controller kind, a plug-in's included")
     p.add_argument("--axes", type=_labels, default=None, metavar="A,B",
                    help="only these condition axes (e.g. nominal,wind)")
     p.add_argument("--no-report", action="store_true", help="skip report.md / report.html")

@@ -21,6 +21,7 @@ import numpy as np
 
 from quadpayload.config.scenario import load_scenario, scenario_yaml
 from quadpayload.config.schema import Scenario
+from quadpayload.core.stages import kinds
 from quadpayload.sim.names import AXES
 from quadpayload.study.field.sizes import SIZES
 
@@ -68,6 +69,15 @@ CONTROLLERS = (
                     "cascaded PID, 5 s smooth start"),
 )
 REFERENCE = "nsmc"          # the paired differences are against the paper's NSMC
+
+
+def registered_contestant(kind: str) -> StudyController:
+    """A registered controller that is not one of :data:`CONTROLLERS` (a plug-in's, say) as a
+    contestant: the field conditions with ``controller.kind: kind``, its own defaults and the
+    baselines' 5 s smooth start."""
+    return StudyController(kind, FIELD, {"controller.kind": kind, **SMOOTH},
+                           f"the registered controller {kind!r} with its defaults, 5 s smooth "
+                           f"start")
 
 
 @dataclass(frozen=True)
@@ -240,15 +250,19 @@ def plan_field(size: str = "small", seed: int = 1, *,
                axes_kept: tuple[str, ...] | None = None, repetitions: int | None = None,
                t_final: float | None = None) -> FieldPlan:
     """The plan of a field study of ``size`` (:data:`SIZES`). ``controllers`` picks labels of
-    :data:`CONTROLLERS` (default: every one), ``axes_kept`` condition axes (default: every
+    :data:`CONTROLLERS` or registered controller kinds (:func:`registered_contestant`; default:
+    every one of :data:`CONTROLLERS`), ``axes_kept`` condition axes (default: every
     one); ``repetitions`` and ``t_final`` replace the size's."""
     spec = SIZES[size]
     known = {c.label: c for c in CONTROLLERS}
-    unknown = [c for c in controllers or () if c not in known]
+    registered = [k for k in kinds("controller") if k not in known]
+    unknown = [c for c in controllers or () if c not in known and c not in registered]
     if unknown:
-        raise ValueError(f"--controllers: unknown {', '.join(unknown)}; allowed: "
-                         f"{', '.join(known)}")
-    picked = tuple(known[c] for c in controllers) if controllers else CONTROLLERS
+        raise ValueError(f"--controllers: unknown {', '.join(unknown)}; allowed: the study's "
+                         f"{', '.join(known)}, or a registered controller kind "
+                         f"({', '.join(registered) or 'none besides'})")
+    picked = (tuple(known[c] if c in known else registered_contestant(c) for c in controllers)
+              if controllers else CONTROLLERS)
     t_final = float(t_final or spec.t_final)
     levels = axes(t_final, load_scenario(FIELD))
     unknown = [a for a in axes_kept or () if a not in levels]
