@@ -234,10 +234,6 @@ class Scenario(Section):
             if fault.quad > self.formation.n:
                 raise ValueError(f"faults.{k}.quad: {fault.quad} is not a quad of formation.n = "
                                  f"{self.formation.n} (allowed 1..{self.formation.n})")
-        if (self.sim.integrator == "rk45" and self.environment.model == "wind"
-                and self.environment.wind.turbulence != "none"):
-            raise ValueError("sim.integrator: rk45 cannot integrate turbulence (sampled once per "
-                             "step, only continuous in time; its step collapses); use rk4")
         if self.sim.integrator == "rk45" and getattr(self.controller, "switching",
                                                       None) == "sign":
             raise ValueError("sim.integrator: rk45 cannot integrate controller.switching = sign "

@@ -53,6 +53,11 @@ class Wind(Environment):
     label = "wind"
     params_type = WindParams
 
+    def check_scenario(self, scenario):
+        if scenario.sim.integrator == "rk45" and scenario.environment.wind.turbulence != "none":
+            raise ValueError("sim.integrator: rk45 cannot integrate turbulence (sampled once per "
+                             "step, only continuous in time; its step collapses); use rk4")
+
     def params(self, scenario, context):
         has_payload = get("plant", scenario.plant.model).has_payload
         return wind_params(scenario.environment.wind, scenario, has_payload=has_payload)
