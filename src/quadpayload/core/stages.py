@@ -431,16 +431,22 @@ def _check_kernels(part: Part, *args) -> None:
             fn = getattr(part, method)(*args)
         except ValueError:
             continue  # a combination the part refuses (check_plant): never compiled
-        if not callable(fn):
-            raise PartError(f"{_name(cls)}: {method}() returned {fn!r}, not a kernel")
-        low, high = _positional(fn)
-        n = len(expected)
-        if n < low or (high is not None and n > high):
-            got = getattr(fn, "py_func", fn)
-            raise PartError(f"{_name(cls)}: {method}() returns "
-                            f"{got.__qualname__}{inspect.signature(got)}, which does not take "
-                            f"the {n} positional parameters of a {part.stage} kernel "
-                            f"({', '.join(expected)})")
+        check_kernel(_name(cls), method, fn, expected, f"a {part.stage} kernel")
+
+
+def check_kernel(owner: str, method: str, fn, expected: tuple[str, ...], what: str) -> None:
+    """Refuse (:class:`PartError`, naming ``owner``) a kernel ``fn``, returned by ``method``,
+    that is not callable with the positional parameters ``expected`` (checked on the Python
+    function of a compiled kernel, its ``py_func``)."""
+    if not callable(fn):
+        raise PartError(f"{owner}: {method}() returned {fn!r}, not a kernel")
+    low, high = _positional(fn)
+    n = len(expected)
+    if n < low or (high is not None and n > high):
+        got = getattr(fn, "py_func", fn)
+        raise PartError(f"{owner}: {method}() returns {got.__qualname__}{inspect.signature(got)}, "
+                        f"which does not take the {n} positional parameters of {what} "
+                        f"({', '.join(expected)})")
 
 
 def _check_pairs(part: Part) -> None:
