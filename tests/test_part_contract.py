@@ -280,3 +280,20 @@ def test_a_fault_is_accepted_by_any_part_that_applies_it(registered):
     with pytest.raises(ScenarioError, match="a rotor fault needs actuators.model: capped or "
                                             "actuators.model: rotors"):
         load_scenario("paper-smc-known", {"faults": fault})
+
+
+def test_a_plant_registered_later_is_checked_with_every_registered_controller(registered):
+    from quadpayload.core.plants.paper import PaperPlant
+
+    class Odd(PaperPlant):
+        kind = "odd"
+        params_type = namedtuple("OddParams", PaperPlant.params_type._fields)
+
+    def control_kernel(self, plant):
+        return _control_short if plant.kind == "odd" else _control
+
+    registered(_controller("picky", control_kernel=control_kernel)())
+    with pytest.raises(PartError, match=r"PickyController \(controller part 'picky'\): "
+                                        r"control_kernel\(\) returns _control_short"):
+        register(Odd())
+    assert "odd" not in registered_kinds("plant")

@@ -474,11 +474,14 @@ def register(part: Part) -> Part:
                         f"a namedtuple class of its own")
     if not part.kernel_args:
         _check_kernels(part)
+    old = registry.registered(part.stage).get(part.kind)
     registry.add(part)
     try:
         _check_pairs(part)
-    except PartError:
+    except PartError:  # refused: the registry as it was
         registry.remove(part.stage, part.kind)
+        if old is not None:
+            registry.add(old)
         raise
     return part
 
