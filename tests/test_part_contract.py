@@ -297,3 +297,29 @@ def test_a_plant_registered_later_is_checked_with_every_registered_controller(re
                                         r"control_kernel\(\) returns _control_short"):
         register(Odd())
     assert "odd" not in registered_kinds("plant")
+
+
+@pytest.mark.parametrize(("function", "stage_class", "method"), [
+    ("reference", "Reference", "reference_kernel"),
+    ("sense", "Sensors", "sense_kernel"),
+    ("sensor_diagnostics", "Sensors", "diagnostics_kernel"),
+    ("control", "Controller", "control_kernel"),
+    ("controller_diagnostics", "Controller", "diagnostics_kernel"),
+    ("actuate", "Actuators", "actuate_kernel"),
+    ("actuator_diagnostics", "Actuators", "diagnostics_kernel"),
+    ("plant_prepare", "Plant", "prepare_kernel"),
+    ("plant_forces", "Plant", "forces_kernel"),
+    ("plant_derivative", "Plant", "derivative_kernel"),
+    ("plant_diagnostics", "Plant", "diagnostics_kernel"),
+    ("environment_forces", "Environment", "forces_kernel"),
+])
+def test_the_declared_kernel_parameters_are_those_the_engine_passes(function, stage_class,
+                                                                     method):
+    import inspect
+
+    from quadpayload.core import dispatch
+
+    passed = tuple(inspect.signature(getattr(dispatch, function)).parameters)
+    declared = getattr(stages, stage_class).kernels[method]
+    assert len(passed) == len(declared)
+    assert passed[:2] == declared[:2]  # the bundle first, then t (or the state)
