@@ -154,7 +154,7 @@ def test_the_small_study_gives_the_stored_leaderboard(tmp_path):
 # --- the command line ---------------------------------------------------------------------------
 
 @pytest.mark.parametrize(("argv", "message"), [
-    (("--controllers", "nsmc,lqr"), "--controllers: unknown lqr; allowed: nsmc"),
+    (("--controllers", "nsmc,lqr"), "--controllers: unknown lqr; allowed: the study's nsmc"),
     (("--axes", "gravity"), "--axes: unknown gravity; allowed: nominal"),
     (("--size", "huge"), "--size: invalid choice: 'huge'"),
     (("--show-run", "99999"), "--show-run: run 99999 is not a run of this study"),
