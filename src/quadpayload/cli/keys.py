@@ -1,6 +1,7 @@
 """``quadpayload keys [SECTION]``: every scenario key with its type, default, allowed range, unit
 and description, from the schema and the registered controllers (quadpayload.config.keys);
-``--markdown`` writes the same as docs/keys.md."""
+``--markdown`` writes the same as docs/keys.md; ``--tunable`` lists each controller's search
+space (quadpayload.config.tunable, ``quadpayload tune``)."""
 
 from __future__ import annotations
 
@@ -37,11 +38,19 @@ def add_keys(commands) -> None:
                    help="only this section (sim, controller, plant, ...)")
     p.add_argument("--markdown", action="store_true",
                    help=f"as the Markdown of docs/keys.md ({MARKDOWN_COMMAND})")
+    p.add_argument("--tunable", action="store_true",
+                   help="the keys each controller declares worth tuning, with their ranges, "
+                        "scale and conditions (the search spaces of 'quadpayload tune'); "
+                        "SECTION: a controller kind")
     p.set_defaults(func=cmd_keys)
 
 
 def cmd_keys(args: argparse.Namespace) -> int:
     from quadpayload.config.keys import scenario_keys
+
+    if args.tunable:
+        print(tunable_text(args.section), end="")
+        return EXIT_OK
 
     try:
         records = scenario_keys(args.section)
@@ -143,3 +152,38 @@ def range_text(record) -> str:
         return (f"{'(' if lo_op == '>' else '['}{number_text(lo)}, "
                 f"{number_text(hi)}{')' if hi_op == '<' else ']'}")
     return " ".join(f"{op} {number_text(v)}" for op, v in low + high)
+
+
+def tunable_text(kind: str | None = None) -> str:
+    """Every registered controller's search space (or ``kind``'s): one aligned line per key
+    with its type, range, scale, default and the condition under which it is tuned."""
+    from quadpayload.config.parts import controller_sections
+    from quadpayload.config.tunable import search_space
+
+    sections = controller_sections()
+    if kind is not None and kind not in sections:
+        raise CliError(f"keys --tunable: {kind!r} is not a registered controller kind; "
+                       f"allowed: {', '.join(sections)}")
+    out: list[str] = []
+    for name, section in sections.items():
+        if kind is not None and name != kind:
+            continue
+        out.append(f"controller.kind: {name}")
+        space = search_space(section)
+        if not space:
+            out += ["  (no tunable keys)", ""]
+            continue
+        defaults = section.model_validate({"kind": name})
+        rows = []
+        for t in space:
+            value = t.current(defaults)
+            when = " and ".join(f"{k} in {', '.join(map(str, v))}" for k, v in t.when.items())
+            rows.append((f"controller.{t.key}", t.type, t.range_text(),
+                         t.scale if t.type != "choice" else "",
+                         f"= {_value_text(value)}", f"when {when}" if when else ""))
+        widths = [max(len(row[c]) for row in rows) for c in range(len(rows[0]))]
+        for row in rows:
+            out.append("  " + "  ".join(c.ljust(w) for c, w in zip(row, widths,
+                                                                   strict=True)).rstrip())
+        out.append("")
+    return "\n".join(out)

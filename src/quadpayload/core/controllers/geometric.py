@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 from collections import namedtuple
-from typing import Literal
+from typing import ClassVar, Literal
 
 import numpy as np
 from pydantic import Field
@@ -33,6 +33,7 @@ from pydantic import Field
 from quadpayload.config.fields import PositiveFloat, quantity
 from quadpayload.config.parts import ControllerSection
 from quadpayload.config.schema import NominalParams
+from quadpayload.config.tunable import Tunable
 from quadpayload.core import layout as L
 from quadpayload.core.controllers.attitude import (
     attitude_inputs,
@@ -73,6 +74,15 @@ class GeometricConfig(ControllerSection):
                            "k_x = 3 omega_x^2, k_v = 3 omega_x, k_i = omega_x^3 (a triple pole); "
                            "it stops while a rotor command saturates (rotor actuators)")
     nominal: NominalParams = NominalParams()
+
+    # the loops' bandwidths and damping (config/tunable.py); the ranges do not overlap, so
+    # every sample keeps payload < cable < attitude bandwidth
+    tunable: ClassVar[tuple[Tunable, ...]] = (
+        Tunable("payload_bandwidth", 0.3, 2.0, log=True),
+        Tunable("cable_bandwidth", 2.0, 8.0, log=True),
+        Tunable("attitude_bandwidth", 8.0, 40.0, log=True),
+        Tunable("damping", 0.5, 2.0),
+    )
 
     @classmethod
     def check_scenario(cls, scenario) -> None:

@@ -12,12 +12,13 @@ grid, under the same adaptation law."""
 from __future__ import annotations
 
 from collections import namedtuple
-from typing import Literal
+from typing import ClassVar, Literal
 
 import numpy as np
 from pydantic import Field
 
 from quadpayload.config.fields import Integer, NonNegFloat, PositiveFloat, Section, quantity
+from quadpayload.config.tunable import Tunable
 from quadpayload.core import layout as L
 from quadpayload.core.controllers.network import (
     N_IN,
@@ -98,6 +99,12 @@ class NSMCConfig(SurfaceControllerConfig):
     network: NetworkConfig = NetworkConfig()
 
     force_estimates = ("none", "network", "measured")
+    # the surfaces' keys and the adaptation of eq. 27 (config/tunable.py)
+    tunable: ClassVar[tuple[Tunable, ...]] = SurfaceControllerConfig.tunable + (
+        Tunable("gamma", 0.1, 20.0, log=True),
+        Tunable("k_n", 1e-3, 1.0, log=True),
+        Tunable("network.rbf_width", 1.0, 6.0, when={"network.basis": ("rbf",)}),
+    )
 
     @classmethod
     def check_scenario(cls, scenario) -> None:

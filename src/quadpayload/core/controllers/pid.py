@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import math
 from collections import namedtuple
-from typing import Literal
+from typing import ClassVar, Literal
 
 import numpy as np
 from pydantic import Field
@@ -31,6 +31,7 @@ from pydantic import Field
 from quadpayload.config.fields import PositiveFloat, quantity
 from quadpayload.config.parts import ControllerSection
 from quadpayload.config.schema import NominalParams
+from quadpayload.config.tunable import Tunable
 from quadpayload.core import layout as L
 from quadpayload.core.controllers.attitude import attitude_inputs, body_thrust, tilt_from_force
 from quadpayload.core.numerics import kernel
@@ -61,6 +62,17 @@ class PIDConfig(ControllerSection):
     attitude_integral_limit: PositiveFloat = quantity(
         0.2, "rad s", "bound of each attitude integrator")
     nominal: NominalParams = NominalParams()
+
+    # the loops' bandwidths (ranges that do not overlap: position < attitude always) and the
+    # limits (config/tunable.py)
+    tunable: ClassVar[tuple[Tunable, ...]] = (
+        Tunable("position_bandwidth", 0.2, 2.0, log=True),
+        Tunable("attitude_bandwidth", 2.5, 20.0, log=True),
+        Tunable("max_tilt", 0.2, 1.2),
+        Tunable("max_angular_acceleration", 5.0, 80.0, log=True),
+        Tunable("position_integral_limit", 1.0, 30.0, log=True),
+        Tunable("attitude_integral_limit", 0.05, 1.0, log=True),
+    )
 
     @classmethod
     def check_scenario(cls, scenario) -> None:

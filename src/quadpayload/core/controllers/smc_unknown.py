@@ -7,11 +7,12 @@ tracking.py, continuous in u, whose integral states are the controller's."""
 from __future__ import annotations
 
 from collections import namedtuple
-from typing import Literal
+from typing import ClassVar, Literal
 
 from pydantic import Field
 
 from quadpayload.config.fields import PositiveFloat, quantity
+from quadpayload.config.tunable import Tunable
 from quadpayload.core import layout as L
 from quadpayload.core.controllers.surfaces import (
     SURFACE_DIAGNOSTICS,
@@ -51,6 +52,13 @@ class SMCUnknownConfig(SurfaceControllerConfig):
     kappa: PositiveFloat = quantity(0.5, "m/s, rad/s", "boundary layer of sat / tanh (eq. 37), "
                                                        "in the unit of each s_k")
     twisting: TwistingConfig = TwistingConfig()
+
+    # the surfaces' keys, one switching gain for all four (null: the default profile's 5) and
+    # the boundary layer of sat / tanh (config/tunable.py)
+    tunable: ClassVar[tuple[Tunable, ...]] = SurfaceControllerConfig.tunable + (
+        Tunable("epsilon", 0.5, 50.0, log=True, unset=5.0),
+        Tunable("kappa", 0.05, 5.0, log=True, when={"switching": ("sat", "tanh")}),
+    )
 
 
 # surf: SurfaceParams; quad: the nominal QuadParams; eps1..4: switching gains; switching: 0

@@ -20,6 +20,7 @@ from pydantic import Field
 from quadpayload.config.fields import NonNegFloat, Number, PositiveFloat, Section, quantity
 from quadpayload.config.parts import ControllerSection
 from quadpayload.config.schema import NominalParams
+from quadpayload.config.tunable import Tunable
 from quadpayload.core import layout as L
 from quadpayload.core.controllers.surface_gains import surface_coefficients
 from quadpayload.core.controllers.tracking import (
@@ -96,6 +97,15 @@ class SurfaceControllerConfig(ControllerSection):
 
     # the force estimates of the tilt feed-forward this controller can give
     force_estimates: ClassVar[tuple[str, ...]] = ("none", "measured")
+    # the search space of ``quadpayload tune`` (config/tunable.py): the poles of the coupled
+    # surfaces, one reaching gain for all four surfaces (null: the default profile's 5), the
+    # altitude surface's pole a12/a11 (a11 = 2) and the tilt filter
+    tunable: ClassVar[tuple[Tunable, ...]] = (
+        Tunable("lambda", 0.2, 3.0, log=True),
+        Tunable("eta", 1.0, 50.0, log=True, unset=GAIN_PROFILES["default"]),
+        Tunable("surfaces.a12", 0.5, 8.0, log=True, unset=2.0),
+        Tunable("tilt.filter_rate", 1.0, 20.0, log=True, when={"tracking": ("tilt",)}),
+    )
 
     def gain_vector(self, which: str) -> tuple[float, float, float, float]:
         """eta (or epsilon, where the controller has it) as four floats, from the gain profile
