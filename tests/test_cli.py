@@ -21,8 +21,8 @@ from quadpayload.config.keys import scenario_keys, sections
 from quadpayload.config.scenario import load_scenario, shipped_ids
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
-COMMANDS = ("run", "scenarios", "show", "reproduce", "plot", "export", "sweep", "study", "keys",
-            "animate", "view")
+COMMANDS = ("run", "scenarios", "show", "reproduce", "plot", "export", "sweep", "study", "tune",
+            "keys", "animate", "view")
 
 AXES = {"x", "y", "z"}
 INPUTS = {"u1", "u2", "u3", "u4"}

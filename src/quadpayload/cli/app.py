@@ -1,7 +1,7 @@
 """The command line's frame: the ``quadpayload`` parser, :func:`main`, the exit codes, the
 one-line errors and the interrupt handling. Each command lives in its own module of
 :mod:`quadpayload.cli` (``run``, ``scenarios``, ``show``, ``reproduce``, ``plot``, ``export``,
-``sweep``, ``study``, ``keys``, ``animate``, ``view``); its shared arguments in
+``sweep``, ``study``, ``tune``, ``keys``, ``animate``, ``view``); its shared arguments in
 :mod:`quadpayload.cli.arguments`.
 
 Exit codes: 0 success; 1 the simulation diverged (its files are still written); 2 bad input
@@ -125,11 +125,13 @@ def _builtin_commands() -> list[Callable[[Any], None]]:
         show,
         study,
         sweep,
+        tune,
         view,
     )
 
     return [run.add_run, scenarios.add_scenarios, show.add_show, reproduce.add_reproduce,
-            plot.add_plot, export.add_export, sweep.add_sweep, study.add_study, keys.add_keys,
+            plot.add_plot, export.add_export, sweep.add_sweep, study.add_study, tune.add_tune,
+            keys.add_keys,
             animate.add_animate, view.add_view]
 
 

@@ -3,9 +3,12 @@ conditions, how many repetitions, and the scenario of every run.
 
 A *cell* is one level of one condition axis (``wind: severe``); every controller runs in every
 cell ``repetitions`` times. Repetition r of cell c draws from
-``numpy.random.SeedSequence(seed, spawn_key=(c, r))`` — its ``sim.seed`` (sensor noise,
+``numpy.random.SeedSequence(seed, spawn_key=(*stream, c, r))`` — its ``sim.seed`` (sensor noise,
 turbulence, the network's fixed weights) and any random level (the time of a rotor fault) — so
-every controller of a cell meets the same draws (a paired comparison). Run id
+every controller of a cell meets the same draws (a paired comparison). The field study's
+``stream`` is empty; ``quadpayload tune`` draws its training set from
+:data:`TRAINING_STREAM`, a spawn key no study uses, so that its draws and every study's are
+disjoint whatever the seeds. Run id
 ``k = (c * repetitions + r) * n_controllers + controller``; :meth:`FieldPlan.scenario` rebuilds
 run k alone (``quadpayload study field --show-run K``). docs/field-study.md.
 """
@@ -69,6 +72,9 @@ CONTROLLERS = (
                     "cascaded PID, 5 s smooth start"),
 )
 REFERENCE = "nsmc"          # the paired differences are against the paper's NSMC
+# the first element of the spawn key of the tuning's training draws (study/tune): the
+# study's own draws have none, so the two sets of draws share no seed sequence
+TRAINING_STREAM = (0x7E57,)
 
 
 def registered_contestant(kind: str) -> StudyController:
@@ -166,6 +172,7 @@ class FieldPlan:
     cells: tuple[Cell, ...]
     repetitions: int
     t_final: float
+    stream: tuple[int, ...] = ()   # prefix of every draw's spawn key (module docstring)
 
     kind = "study"
 
@@ -178,12 +185,15 @@ class FieldPlan:
         return len(self.cells) * self.repetitions * len(self.controllers)
 
     def description(self) -> dict:
-        return {"study": "field", "size": self.size, "seed": self.seed,
-                "repetitions": self.repetitions, "t_final": self.t_final,
-                "controllers": {c.label: {"base": c.base, "overrides": c.overrides}
-                                for c in self.controllers},
-                "cells": [{"axis": c.axis, "level": c.level.name,
-                           "overrides": c.level.overrides} for c in self.cells]}
+        out = {"study": "field", "size": self.size, "seed": self.seed,
+               "repetitions": self.repetitions, "t_final": self.t_final,
+               "controllers": {c.label: {"base": c.base, "overrides": c.overrides}
+                               for c in self.controllers},
+               "cells": [{"axis": c.axis, "level": c.level.name,
+                          "overrides": c.level.overrides} for c in self.cells]}
+        if self.stream:   # absent for the study's own draws: their fingerprints stay
+            out["stream"] = list(self.stream)
+        return out
 
     def cli_options(self) -> str:
         """The ``quadpayload study field`` options that give this plan (and its run ids)."""
@@ -211,7 +221,7 @@ class FieldPlan:
     def draw(self, cell: int, rep: int) -> tuple[int, dict]:
         """The seed and the random overrides of repetition ``rep`` of cell ``cell`` (the same
         for every controller)."""
-        sequence = np.random.SeedSequence(self.seed, spawn_key=(cell, rep))
+        sequence = np.random.SeedSequence(self.seed, spawn_key=(*self.stream, cell, rep))
         seed = int(sequence.generate_state(1)[0])
         rng = np.random.default_rng(sequence)
         level = self.cells[cell].level
