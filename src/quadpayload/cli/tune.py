@@ -57,8 +57,8 @@ def add_tune(commands) -> None:
                         "nominal,wind,payload_mass,trajectory)")
     p.add_argument("--repetitions", type=positive_int, default=2, metavar="R",
                    help="training draws per cell (default 2)")
-    p.add_argument("--t-final", type=positive_float, default=20.0, metavar="S",
-                   help="run length [s] (default 20)")
+    p.add_argument("--t-final", type=positive_float, default=60.0, metavar="S",
+                   help="run length [s] (default 60, the small field study's)")
     p.add_argument("--held-out", type=_count, default=2, metavar="R",
                    help="held-out draws per cell for the default-vs-best comparison "
                         "(the field study's seed 1; 0: none; default 2)")

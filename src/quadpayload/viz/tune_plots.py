@@ -36,7 +36,7 @@ def history_figure(trials: pd.DataFrame, title: str):
 @styled
 def importance_figure(importances: dict[str, float], title: str):
     """One bar per tuned key (empty: a note that there were too few trials)."""
-    fig = new_figure((7.2, 0.5 + 0.35 * max(len(importances), 3)))
+    fig = new_figure((7.2, 1.8 + 0.32 * max(len(importances), 3)))
     ax = fig.add_subplot(1, 1, 1)
     if importances:
         keys = list(importances)[::-1]

@@ -134,7 +134,7 @@ def active_space(contestant: StudyController,
 
 def make_setup(name: str, trials: int, *, scenario: str | None = None,
                keys: tuple[str, ...] | None = None, axes: tuple[str, ...] = TRAINING_AXES,
-               repetitions: int = 2, t_final: float = 20.0, held_out: int = 2,
+               repetitions: int = 2, t_final: float = 60.0, held_out: int = 2,
                held_out_seed: int = HELD_OUT_SEED, sampler: str = "tpe", seed: int = 0,
                batch: int = 1) -> TuneSetup:
     """A validated :class:`TuneSetup` (``ValueError`` naming the option otherwise), before
