@@ -124,11 +124,11 @@ def test_bad_tune_input_exits_2_with_one_line_before_anything_runs(run_cli, no_s
     assert not (tmp_path / "t").exists()
 
 
-@pytest.fixture(scope="module")
-def uninterrupted(tmp_path_factory):
+@pytest.fixture(scope="module", params=["tpe", "cmaes"])
+def uninterrupted(request, tmp_path_factory):
     out = tmp_path_factory.mktemp("tune") / "whole"
-    outcome = tuner.run_tune(make_setup("pid", TRIALS, **TINY), out, progress=False)
-    return out, outcome
+    setup = make_setup("pid", TRIALS, sampler=request.param, **TINY)
+    return out, tuner.run_tune(setup, out, progress=False), setup
 
 
 def _trials(table: pd.DataFrame) -> pd.DataFrame:
@@ -137,7 +137,7 @@ def _trials(table: pd.DataFrame) -> pd.DataFrame:
 
 def test_a_killed_tune_resumes_to_the_same_trials_and_best_trial(uninterrupted, tmp_path,
                                                                  monkeypatch):
-    whole_out, whole = uninterrupted
+    whole_out, whole, setup = uninterrupted
     assert whole.complete and len(whole.trials) == TRIALS
     assert whole.trials["score"].nunique() > 1      # the trials differ: the test can tell
     out = tmp_path / "killed"
@@ -152,12 +152,11 @@ def test_a_killed_tune_resumes_to_the_same_trials_and_best_trial(uninterrupted, 
 
     monkeypatch.setattr(tuner, "_evaluate_batch", killed_on_the_second_batch)
     with pytest.raises(KeyboardInterrupt):
-        tuner.run_tune(make_setup("pid", TRIALS, **TINY), out, progress=False)
+        tuner.run_tune(setup, out, progress=False)
     monkeypatch.setattr(tuner, "_evaluate_batch", evaluate)
-    partial = tuner.run_tune(make_setup("pid", TRIALS, **TINY), out, max_trials=1,
-                             progress=False, files=False)
+    partial = tuner.run_tune(setup, out, max_trials=1, progress=False, files=False)
     assert not partial.complete and len(partial.trials) == 3
-    resumed = tuner.run_tune(make_setup("pid", TRIALS, **TINY), out, progress=False)
+    resumed = tuner.run_tune(setup, out, progress=False)
     assert resumed.complete and resumed.trials_run == 2
     pd.testing.assert_frame_equal(_trials(resumed.trials), _trials(whole.trials))
     assert resumed.best == whole.best
@@ -165,7 +164,7 @@ def test_a_killed_tune_resumes_to_the_same_trials_and_best_trial(uninterrupted, 
 
 
 def test_a_tune_writes_its_files_and_best_yaml_loads_as_the_best_gains(uninterrupted):
-    out, outcome = uninterrupted
+    out, outcome, _ = uninterrupted
     for name in ("best.yaml", "trials.parquet", "report.md", "figures/history.png",
                  "figures/importances.png", "journal.log"):
         assert (out / name).is_file(), name
@@ -181,7 +180,8 @@ def test_a_tune_writes_its_files_and_best_yaml_loads_as_the_best_gains(uninterru
 
 
 def test_a_folder_of_another_tune_is_refused(uninterrupted):
-    out, _ = uninterrupted
+    out, _, setup = uninterrupted
     with pytest.raises(tuner.SweepError, match="holds another tune"):
-        tuner.run_tune(make_setup("pid", TRIALS, **{**TINY, "repetitions": 2}), out,
+        tuner.run_tune(make_setup("pid", TRIALS, **{**TINY, "repetitions": 2,
+                                                    "sampler": setup.sampler}), out,
                        progress=False)
