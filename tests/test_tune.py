@@ -185,3 +185,40 @@ def test_a_folder_of_another_tune_is_refused(uninterrupted):
         tuner.run_tune(make_setup("pid", TRIALS, **{**TINY, "repetitions": 2,
                                                     "sampler": setup.sampler}), out,
                        progress=False)
+
+
+@pytest.mark.slow   # starts a Dask LocalCluster of two worker processes
+def test_a_tune_on_dask_gives_the_same_trials_as_in_process(tmp_path):
+    from dask.distributed import Client, LocalCluster
+
+    setup = make_setup("pid", 4, **TINY)
+    local = tuner.run_tune(setup, tmp_path / "local", chunk_size=2, progress=False)
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True) as cluster, \
+            Client(cluster) as client:
+        dask = tuner.run_tune(setup, tmp_path / "dask", scheduler=client, workers=1,
+                              chunk_size=2, progress=False)
+    pd.testing.assert_frame_equal(_trials(dask.trials), _trials(local.trials))
+    assert (tmp_path / "dask" / "report.md").read_text() == \
+        (tmp_path / "local" / "report.md").read_text()
+
+
+def test_a_shipped_gain_set_loads_records_its_budget_and_stays_in_its_space():
+    from quadpayload.study.tune.gains import shipped, tuned_overrides
+
+    files = shipped()
+    assert "nsmc-tilt-integral" in files
+    known = {c.label: c for c in CONTROLLERS}
+    for label, path in files.items():
+        text = path.read_text()
+        assert "# budget: " in text and "# made by: quadpayload tune " + label in text
+        contestant = known[label]
+        overrides = tuned_overrides(label)
+        space, _ = active_space(contestant)
+        tuned = {f"controller.{t.key}" for t in space}
+        assert set(overrides) - set(contestant.overrides) <= tuned   # only tuned keys added
+        for key, value in contestant.overrides.items():   # the contestant's own kept
+            assert key in tuned or overrides[key] == value, (label, key)
+        scenario = load_scenario(str(path))
+        assert scenario.controller == load_scenario(contestant.base, overrides).controller
+        for t in space:
+            assert t.contains(t.current(scenario.controller)), (label, t.key)

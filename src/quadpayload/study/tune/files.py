@@ -76,9 +76,9 @@ def nested(overrides: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-def best_yaml(setup: TuneSetup, best, command: str | None) -> str:
+def best_yaml(setup: TuneSetup, best, command: str | None, held: dict | None = None) -> str:
     """The best trial as a scenario file: the contestant's base, its overrides and the tuned
-    keys, with a comment recording the budget and the command."""
+    keys, with a comment recording the budget, the command and the held-out result."""
     c = setup.contestant
     params = {k: float(v) if isinstance(v, float) else v for k, v in best.params.items()}
     data = {"extends": c.base, "name": f"{c.label}-tuned",
@@ -92,6 +92,11 @@ def best_yaml(setup: TuneSetup, best, command: str | None) -> str:
             f"{setup.training.t_final:g} s"]
     if command:
         head.append(f"# made by: {command}")
+    if held is not None:
+        d, t, p = held["default"], held["tuned"], held["paired"]
+        head.append(f"# held-out (field study seed {setup.held_out.seed}, paired): success "
+                    f"{t['successes']}/{t['runs']} tuned, {d['successes']}/{d['runs']} "
+                    f"default ({p['wins']} draws won, {p['losses']} lost)")
     return "\n".join(head) + "\n" + yaml.safe_dump(data, sort_keys=False)
 
 
@@ -208,11 +213,11 @@ def write_tune_files(setup: TuneSetup, study, table: pd.DataFrame, out: Path, *,
     files: dict[str, Path] = {}
     files["trials"] = atomic_write(out / "trials.parquet",
                                    lambda p: table.to_parquet(p, index=False))
-    files["best"] = out / "best.yaml"
-    atomic_write_text(files["best"], best_yaml(setup, best, command))
     runs = held_out_runs(setup, best, out, scheduler=scheduler, workers=workers,
                          chunk_size=chunk_size)
     held = held_out_summary(runs) if runs is not None else None
+    files["best"] = out / "best.yaml"
+    atomic_write_text(files["best"], best_yaml(setup, best, command, held))
     importance = importances(study)
     for i, path in enumerate(write_tune_figures(table, importance, setup.contestant.label,
                                                 out / "figures")):
