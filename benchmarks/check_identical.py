@@ -6,9 +6,10 @@ Usage::
     python benchmarks/check_identical.py --against before.npz  # on the changed tree
 
 Runs a fixed set of scenarios (the field scenarios, paper-smc-known with every realism part,
-and variants with the sensors' filter, dropouts and neighbours channel, continuous and
-sampled) and saves or compares ``simulate(...)``'s time, states, diag, final controller states
-and series with ``np.array_equal`` (NaN equal to NaN). Exit status 1 on any difference.
+variants with the sensors' filter, dropouts and neighbours channel, continuous and sampled,
+and the reference stage's leader kinds with the geometric controller) and saves or compares
+``simulate(...)``'s time, states, diag, final controller states, series and desired payload
+position with ``np.array_equal`` (NaN equal to NaN). Exit status 1 on any difference.
 """
 
 from __future__ import annotations
@@ -46,6 +47,16 @@ CASES = [
     ("field-smc-unknown features", "field-smc-unknown", FEATURES),
     ("paper-smc-known priority", "paper-smc-known",
      {**ALL, "actuators.saturation": "priority", "actuators.thrust_to_weight": 2.0}),
+    # the reference stage: every leader kind, the smooth start, the geometric controller's
+    # payload reference
+    ("cable-geometric", "cable-geometric", {}),
+    ("cable-geometric circle", "cable-geometric", {"leader.kind": "circle"}),
+    ("cable-smc-known hover smooth start", "cable-smc-known",
+     {"leader.kind": "hover", "reference.smooth_start": 2.0, "leader.yaw_rate": 0.1}),
+    ("paper-smc-known waypoints", "paper-smc-known",
+     {"leader.kind": "waypoints", "leader.points": [
+         {"t": 0.0, "position": [0, 0, 8]}, {"t": 1.5, "position": [1, 2, 8.5], "yaw": 0.7},
+         {"t": 3.0, "position": [2, 1, 8]}]}),
 ]
 
 
@@ -57,6 +68,7 @@ def arrays(t_final: float) -> dict[str, np.ndarray]:
         out[f"{label}|states"] = r.states
         out[f"{label}|diag"] = r.diag
         out[f"{label}|theta_final"] = np.asarray(r.theta_final)
+        out[f"{label}|payload_position_d"] = r.payload_position_d
         for name, (_, values, _) in sorted(r.series.items()):
             out[f"{label}|series:{name}"] = np.asarray(values)
         print(f"{label}: {r.message}, {r.time.shape[0]} samples", flush=True)
