@@ -1,7 +1,8 @@
 """Formation geometry (paper eqs. 3-7, errata, formation, R0a, R0b) and the leader trajectories.
 
 Reference values are cited in a comment beside each check. No simulation runs here; the only
-compiled code called is the trajectory kernel (``leader_state``) and its vectorised wrapper.
+compiled code called is the trajectories' kernels (``leader_state``, core/trajectories) and the
+vectorised formation (``desired_states``).
 """
 
 from __future__ import annotations
@@ -13,8 +14,9 @@ import pytest
 
 from quadpayload import formation_offsets, formation_positions, load_scenario
 from quadpayload.core import layout
-from quadpayload.core.formation import desired_states, leader_state
-from quadpayload.core.reference import trajectory_vector
+from quadpayload.core.builtin import TRAJECTORIES
+from quadpayload.core.formation import desired_states
+from quadpayload.core.trajectories.base import leader_state, trajectory_of, trajectory_params
 
 SQRT3 = math.sqrt(3.0)
 
@@ -140,16 +142,19 @@ LEADERS = {
         {"t": 3.0, "position": [4.0, -2.0, 8.0], "yaw": 0.5},
         {"t": 6.5, "position": [4.0, 3.0, 7.0], "yaw": -0.3},
         {"t": 10.0, "position": [-1.0, 3.0, 7.5], "yaw": 0.2}]},
+    "lemniscate": {"kind": "lemniscate", "center": [1.0, -2.0], "altitude": 7.0,
+                   "half_width": 4.0, "half_height": 1.5, "angular_rate": 0.6, "phase": 0.3,
+                   "yaw": -0.2, "yaw_rate": 0.15},
 }
 
 
-def _traj(leader: dict) -> np.ndarray:
-    return trajectory_vector(load_scenario("paper-smc-known", {"leader": leader}))
+def _traj(leader: dict):
+    return trajectory_params(load_scenario("paper-smc-known", {"leader": leader}))
 
 
-def _leader(t: float, traj: np.ndarray) -> np.ndarray:
-    out = np.zeros(layout.NREF)
-    leader_state(float(t), traj, out)
+def _leader(t: float, traj) -> np.ndarray:
+    out = np.full(layout.NREF, np.nan)  # the kernel writes every entry
+    leader_state(traj, float(t), out)
     return out
 
 
@@ -171,10 +176,11 @@ def _check_derivatives(traj, times, h=1e-5, atol=2e-7):
                                    err_msg=f"yaw acceleration at t = {t}")
 
 
-@pytest.mark.parametrize("kind", ["ramp", "hover", "circle", "waypoints"])
+@pytest.mark.parametrize("kind", TRAJECTORIES)
 def test_reference_derivatives_match_finite_differences(kind):
+    # every trajectory the package registers has a case here
     traj = _traj(LEADERS[kind])
-    assert traj[layout.TR_KIND] == layout.TRAJECTORY_KINDS[kind]
+    assert trajectory_of(traj).kind == kind
     # interior times of every waypoint segment plus the holds before / after (no knot exactly)
     times = [0.0137, 0.5, 1.7, 2.9, 3.3, 5.0, 6.2, 8.1, 9.9, 12.0, 37.3]
     _check_derivatives(traj, times)
@@ -186,7 +192,7 @@ def test_reference_derivatives_match_finite_differences(kind):
 
 def test_ramp_is_section4_leader():
     # errata, parameters: leader x_d = t, y_d = t, z_d = 8, psi_d = 0.5 (the scenario defaults)
-    traj = trajectory_vector(load_scenario("paper-smc-known"))
+    traj = trajectory_params(load_scenario("paper-smc-known"))
     for t in (0.0, 1.5, 60.0, 120.0):
         ref = _leader(t, traj)
         np.testing.assert_allclose(ref[0:3], [t, t, 8.0], atol=1e-12)
@@ -243,14 +249,14 @@ def test_min_jerk_waypoints_pass_through_at_rest():
     np.testing.assert_allclose(_leader(99.0, traj)[3:9], 0.0, atol=1e-15)
 
 
-@pytest.mark.parametrize("kind", ["ramp", "circle", "waypoints"])
+@pytest.mark.parametrize("kind", ["ramp", "circle", "waypoints", "lemniscate"])
 def test_quad_references_are_rigid_formation(kind):
     # quad references = leader + constant offsets of eq. 7 (x, y), leader's altitude, and the
     # leader's velocity, acceleration and yaw for every quad (rigid formation, errata, formation)
     s = load_scenario("paper-smc-known", {"leader": LEADERS[kind], "formation.n": 5,
                                           "formation.beta_leader": 0.3,
                                           "initial.quad_positions": None})
-    traj = trajectory_vector(s)
+    traj = trajectory_params(s)
     _, offsets = formation_offsets(5, s.cable.length, s.formation.alpha, s.formation.beta_leader)
     times = np.linspace(0.0, 11.0, 23)
     ref = desired_states(times, traj, offsets)

@@ -12,7 +12,7 @@ from numba.core.registry import CPUDispatcher
 
 import quadpayload.core.builtin  # noqa: F401  (every part)
 import quadpayload.sim.engine  # noqa: F401  (the entry points)
-from quadpayload.core.formation import leader_state
+from quadpayload.core.trajectories.ramp import RampParams, _ramp
 
 
 def test_every_kernel_pins_forceinline():
@@ -33,16 +33,16 @@ def _attributes(disp):
 
 
 def test_first_caller_does_not_change_the_code():
-    options = {k: v for k, v in leader_state.targetoptions.items() if k != "nopython"}
+    options = {k: v for k, v in _ramp.targetoptions.items() if k != "nopython"}
     options["cache"] = False
-    from_python = numba.njit(**options)(leader_state.py_func)
-    from_overload = numba.njit(**options)(leader_state.py_func)
+    from_python = numba.njit(**options)(_ramp.py_func)
+    from_overload = numba.njit(**options)(_ramp.py_func)
 
     @numba.njit(forceinline=True, _nrt=False)   # as a dispatch overload compiles its kernel
-    def caller(t, traj, out):
-        from_overload(t, traj, out)
+    def caller(p, t, out):
+        from_overload(p, t, out)
 
-    traj, out = np.zeros(64), np.zeros(12)
-    from_python(0.0, traj, out)
-    caller(0.0, traj, out)
+    p, out = RampParams(np.zeros(3), np.ones(3), 0.5, 0.0), np.zeros(12)
+    from_python(p, 0.0, out)
+    caller(p, 0.0, out)
     assert _attributes(from_python) == _attributes(from_overload)

@@ -7,7 +7,6 @@ import math
 
 import pytest
 
-from quadpayload.config.leader import CircleLeader, RampLeader
 from quadpayload.config.scenario import (
     ScenarioError,
     dotted_slot,
@@ -17,6 +16,8 @@ from quadpayload.config.scenario import (
     shipped_ids,
 )
 from quadpayload.config.schema import Scenario
+from quadpayload.core.trajectories.circle import CircleLeader
+from quadpayload.core.trajectories.ramp import RampLeader
 
 SHIPPED = ["cable-geometric", "cable-nsmc", "cable-nsmc-tilt", "cable-pid", "cable-smc-known",
            "cable-smc-unknown", "cable-smc-unknown-integral", "field-nsmc", "field-smc-known",

@@ -26,9 +26,9 @@ def _references(smooth_start: float, plant: str = "paper"):
     p = get("reference", "formation").params(s, scenario_context(s))
 
     def at(t: float) -> np.ndarray:
-        out = np.zeros((s.formation.n, L.NREF))
+        out = np.zeros((s.formation.n + 1, L.NREF))  # the quads', then the payload's row
         reference(p, t, out)
-        return out
+        return out[:-1]
 
     return s, at
 

@@ -103,11 +103,13 @@ def markdown(records: list) -> str:
 
 def _groups(records: list) -> list[tuple[str, str | None, list]]:
     """(section, kind, records) in the schema's order: one group per section, then, in a section
-    with kinds, one per kind, a kind without keys of its own included."""
+    with kinds (one whose kinds have keys of their own), one per kind, a kind without keys of its
+    own included."""
+    with_kinds = {r.section for r in records if r.kind is not None}
     groups: dict[tuple[str, str | None], list] = {}
     for r in records:
         groups.setdefault((r.section, None), [])
-        if r.kind is None and r.key == f"{r.section}.kind":
+        if r.kind is None and r.key == f"{r.section}.kind" and r.section in with_kinds:
             for kind in r.choices:
                 groups.setdefault((r.section, kind), [])
         groups.setdefault((r.section, r.kind), []).append(r)

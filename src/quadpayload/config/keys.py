@@ -1,6 +1,6 @@
 """Every scenario key as data: one record per dotted key (as ``--set`` takes it) with its type,
-default, allowed range, unit and description, read from the schema and from the controller
-sections that the controller parts register.
+default, allowed range, unit and description, read from the schema and from the sections that
+the controller parts and the trajectories register.
 
 The ranges come from the fields' constraints (``gt``, ``ge``, ``lt``, ``le``, on the field or in
 its type, e.g. ``PositiveFloat``, ``Angle``), the choices from ``Literal`` types and from the
@@ -19,9 +19,9 @@ import annotated_types
 from pydantic import BaseModel
 from pydantic.fields import FieldInfo
 
+from quadpayload.config.leader import LeaderSection, leader_sections
 from quadpayload.config.parts import (
     ControllerSection,
-    _StageChoice,
     controller_sections,
     registered_kinds,
 )
@@ -117,7 +117,7 @@ def _model_keys(model: type[BaseModel], prefix: str, section: str, kind: str | N
         if name in skip:
             continue
         choices = ()
-        if name == "model" and issubclass(model, _StageChoice):
+        if name == getattr(model, "choice_key", None):  # the key that names a stage's part
             choices = registered_kinds(model.stage)
         records += _field_keys(f"{prefix}.{info.alias or name}", info, section, kind, choices)
     return records
@@ -153,17 +153,20 @@ def _model(annotation: Any) -> type[BaseModel] | None:
     """The section a field holds (not a union of several, not a list of them)."""
     annotation = _bare(annotation)
     if isinstance(annotation, type) and issubclass(annotation, BaseModel) \
-            and not issubclass(annotation, ControllerSection):
+            and not issubclass(annotation, (ControllerSection, LeaderSection)):
         return annotation
     return None
 
 
 def _variants(info: FieldInfo) -> dict[str, type[BaseModel]] | None:
-    """The kinds of a section with kinds and their models: the registered controller sections,
-    or the members of a union of models told apart by a literal ``kind``."""
+    """The kinds of a section with kinds and their models: the registered controller or
+    trajectory sections, or the members of a union of models told apart by a literal
+    ``kind``."""
     annotation = _bare(info.annotation)
     if isinstance(annotation, type) and issubclass(annotation, ControllerSection):
         return controller_sections()
+    if isinstance(annotation, type) and issubclass(annotation, LeaderSection):
+        return leader_sections()
     if not _is_union(annotation):
         return None
     members = [_bare(m) for m in get_args(annotation)]

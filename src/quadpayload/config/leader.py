@@ -1,81 +1,75 @@
-"""The leader's trajectory (``leader:`` in a scenario): a ramp, a hover, a circle or waypoints,
-told apart by ``kind`` (a mapping without it is the ramp)."""
+"""The leader's trajectory (``leader:`` in a scenario): the section of whichever trajectory its
+``kind`` names (a mapping without it is the ramp). Each trajectory module declares its own
+section, a subclass of :class:`LeaderSection`, and registers it with its compiled function
+(``core.trajectories.base.register``); this module holds only the registry and the selection,
+so that imports run one way, config -> core.
+"""
 
 from __future__ import annotations
 
-from typing import Annotated, Literal, Union
+from importlib import import_module
+from typing import Annotated
 
-from pydantic import Discriminator, Field, Tag, field_validator
+from pydantic import BeforeValidator, SerializeAsAny
 
-from quadpayload.config.fields import (
-    Angle,
-    NonNegFloat,
-    Number,
-    PositiveFloat,
-    Section,
-    Vec3,
-    quantity,
-)
+from quadpayload.config.fields import Angle, Number, Section, quantity
+
+DEFAULT_LEADER = "ramp"
+# the package's own trajectories register on the first look-up (as a plug-in would)
+_BUILTIN_TRAJECTORIES = "quadpayload.core.builtin"
+_LEADER_SECTIONS: dict[str, type[LeaderSection]] = {}
 
 
-class _Yaw(Section):
+class LeaderSection(Section):
+    """Base of every trajectory's section: ``kind`` names the registered trajectory."""
+
+    kind: str
+
+
+class YawAtRate(LeaderSection):
+    """A trajectory whose yaw turns at a constant rate: psi_d = yaw + yaw_rate t."""
+
     yaw: Angle = quantity(0.5, "rad", "desired yaw psi_d at t = 0")
     yaw_rate: Number = quantity(0.0, "rad/s", "desired yaw rate")
 
 
-class RampLeader(_Yaw):
-    """The paper's leader: x = x0 + vx t, y = y0 + vy t, z = z0 + vz t."""
-
-    kind: Literal["ramp"] = "ramp"
-    start: Vec3 = quantity((0.0, 0.0, 8.0), "m", "leader position at t = 0 (x0, y0, z0)")
-    velocity: Vec3 = quantity((1.0, 1.0, 0.0), "m/s", "leader velocity (vx, vy, vz)")
-
-
-class HoverLeader(_Yaw):
-    kind: Literal["hover"]
-    position: Vec3 = quantity((0.0, 0.0, 8.0), "m", "where the leader hovers")
+def register_leader_section(kind: str, section: type[LeaderSection]) -> None:
+    """Make ``leader.kind: <kind>`` validate with ``section`` (called when a trajectory is
+    registered); a later registration of the same kind replaces the earlier one."""
+    if not (isinstance(section, type) and issubclass(section, LeaderSection)):
+        raise TypeError(f"trajectory {kind!r}: its section must subclass LeaderSection")
+    _LEADER_SECTIONS[kind] = section
 
 
-class CircleLeader(_Yaw):
-    kind: Literal["circle"]
-    center: tuple[Number, Number] = quantity((0.0, 0.0), "m", "centre of the circle (x, y)")
-    altitude: Number = quantity(8.0, "m", "height of the circle")
-    radius: PositiveFloat = quantity(5.0, "m", "radius of the circle")
-    angular_rate: Number = quantity(0.2, "rad/s", "angular rate around the centre")
-    phase: Angle = quantity(0.0, "rad", "angle on the circle at t = 0")
+def unregister_leader_section(kind: str) -> None:
+    """Forget ``leader.kind: <kind>`` (a trajectory registered for a while, e.g. by a test)."""
+    _LEADER_SECTIONS.pop(kind, None)
 
 
-class Waypoint(Section):
-    t: NonNegFloat = quantity(unit="s", description="arrival time")
-    position: Vec3 = quantity(unit="m", description="position at the waypoint")
-    yaw: Angle = quantity(0.5, "rad", "yaw at the waypoint")
+def leader_sections() -> dict[str, type[LeaderSection]]:
+    """Registered trajectory kinds and their sections, the package's own first."""
+    import_module(_BUILTIN_TRAJECTORIES)
+    return dict(_LEADER_SECTIONS)
 
 
-class WaypointsLeader(Section):
-    """Minimum-jerk segments between waypoints (rest at each one), held after the last."""
-
-    kind: Literal["waypoints"]
-    points: list[Waypoint] = Field(min_length=1, description="the waypoints (at least one), "
-                                                             "in increasing time")
-
-    @field_validator("points")
-    @classmethod
-    def _increasing(cls, points):
-        times = [p.t for p in points]
-        if any(b <= a for a, b in zip(times, times[1:], strict=False)):
-            raise ValueError(f"waypoint times must increase strictly, got {times}")
-        return points
-
-
-def _leader_kind(value) -> str | None:
+def _leader_section(value):
+    if isinstance(value, LeaderSection):
+        return value
+    if not isinstance(value, dict):
+        raise ValueError("must be a mapping with a 'kind'")
+    sections = leader_sections()
     # a leader mapping without ``kind`` is the default ramp leader, so that e.g.
     # ``--set leader.velocity=[1, 0, 0]`` works on a scenario that names no leader
-    if isinstance(value, dict):
-        return value.get("kind", "ramp")
-    return getattr(value, "kind", None)
+    kind = value.get("kind", DEFAULT_LEADER)
+    if not isinstance(kind, str) or kind not in sections:
+        raise ValueError(f"leader.kind: must be one of "
+                         f"{', '.join(repr(k) for k in sections)} (got {kind!r})")
+    return sections[kind].model_validate({**value, "kind": kind})
 
 
-Leader = Annotated[Union[Annotated[RampLeader, Tag("ramp")], Annotated[HoverLeader, Tag("hover")],
-                         Annotated[CircleLeader, Tag("circle")],
-                         Annotated[WaypointsLeader, Tag("waypoints")]],
-                   Discriminator(_leader_kind)]
+def default_leader() -> LeaderSection:
+    """The leader of a scenario that names none: the paper's ramp."""
+    return _leader_section({"kind": DEFAULT_LEADER})
+
+
+Leader = Annotated[SerializeAsAny[LeaderSection], BeforeValidator(_leader_section)]

@@ -1,7 +1,7 @@
 """The parts a scenario selects, one per stage: the registry of the kinds each stage knows
-(filled by ``core.stages.register``), the ``plant`` / ``sensors`` / ``actuators`` /
-``environment`` sections that name a registered part with their keys, and the ``controller``
-section, whose keys are those of the registered controller it names.
+(filled by ``core.stages.register``), the ``reference`` / ``plant`` / ``sensors`` /
+``actuators`` / ``environment`` sections that name a registered part with their keys, and the
+``controller`` section, whose keys are those of the registered controller it names.
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ from pydantic import (
 )
 
 from quadpayload.config.fields import (
+    NonNegFloat,
     PositiveFloat,
     Section,
     quantity,
@@ -63,10 +64,12 @@ def register_kind(stage: str, kind: str,
 
 
 def check_parts(scenario: Scenario) -> None:
-    """Run the checks of the plant, sensors, actuators and environment parts that ``scenario``
-    selects (``ValueError`` naming the keys; the controller's own is its section's)."""
-    for section in (scenario.plant, scenario.sensors, scenario.actuators, scenario.environment):
-        check = _CHECKS.get((section.stage, section.model))
+    """Run the checks of the reference, plant, sensors, actuators and environment parts that
+    ``scenario`` selects (``ValueError`` naming the keys; the controller's own is its
+    section's)."""
+    for section in (scenario.reference, scenario.plant, scenario.sensors, scenario.actuators,
+                    scenario.environment):
+        check = _CHECKS.get((section.stage, getattr(section, section.choice_key)))
         if check is not None:
             check(scenario)
 
@@ -89,9 +92,30 @@ class _StageChoice(Section):
     """A section whose ``model`` names a registered part of ``stage`` (stages.py)."""
 
     stage: ClassVar[str] = ""
+    choice_key: ClassVar[str] = "model"  # the key that names the part
     model: str
 
     @field_validator("model")
+    @classmethod
+    def _known(cls, value):
+        return _registered(cls.stage, value)
+
+
+class ReferenceConfig(Section):
+    """The reference stage: ``kind`` names a registered reference part (formation: the
+    leader's trajectory and the formation, eqs. 3-7)."""
+
+    stage: ClassVar[str] = "reference"
+    choice_key: ClassVar[str] = "kind"
+    kind: str = Field("formation", description="a registered reference part; formation: the "
+                                               "leader's trajectory and the circular "
+                                               "formation around it (eqs. 3-7)")
+    smooth_start: NonNegFloat = quantity(
+        0.0, "s", "blend every quad's reference (and the payload's) from its initial state to "
+                  "the formation trajectory with a quintic over this time; 0: the paper's step "
+                  "start")
+
+    @field_validator("kind")
     @classmethod
     def _known(cls, value):
         return _registered(cls.stage, value)

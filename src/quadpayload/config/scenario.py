@@ -18,6 +18,7 @@ import yaml
 from pydantic import BaseModel, Tag, ValidationError
 
 from quadpayload.config.given import check_given, given_keys
+from quadpayload.config.leader import LeaderSection, leader_sections
 from quadpayload.config.parts import ControllerSection, check_parts, controller_sections
 from quadpayload.config.schema import InitialState, Scenario
 from quadpayload.config.sensing import check_scenario as check_sensing
@@ -189,6 +190,8 @@ def _slot(annotation: Any) -> _Slot:
     """The slot below a field of this annotation (through Annotated, Union, list, dict)."""
     if annotation is ControllerSection:  # the section of whichever controller is registered
         return _Slot(list(controller_sections().values()))
+    if annotation is LeaderSection:  # and of whichever trajectory
+        return _Slot(list(leader_sections().values()))
     if isinstance(annotation, type) and issubclass(annotation, BaseModel):
         return _Slot([annotation])
     args = get_args(annotation)

@@ -5,7 +5,8 @@ is declared with :func:`~quadpayload.config.fields.quantity`, which keeps its un
 its description (``quadpayload keys`` and docs/keys.md list both, with the ranges read from the
 constraints). Unknown keys are refused; every bound that a simulation relies on is checked
 here, so a bad value fails with the field's dotted name and the allowed range instead of deep
-inside a kernel. The leader's trajectories are in :mod:`quadpayload.config.leader`.
+inside a kernel. The leader's trajectories are each declared with their compiled function in
+:mod:`quadpayload.core.trajectories`, selected by :mod:`quadpayload.config.leader`.
 """
 
 from __future__ import annotations
@@ -29,12 +30,13 @@ from quadpayload.config.fields import (
     Vec3,
     quantity,
 )
-from quadpayload.config.leader import Leader, RampLeader
+from quadpayload.config.leader import Leader, default_leader
 from quadpayload.config.parts import (
     ActuatorsConfig,
     ControllerConfig,
     EnvironmentConfig,
     PlantConfig,
+    ReferenceConfig,
     SensorsConfig,
     _default_controller,
 )
@@ -118,15 +120,6 @@ class FormationParams(Section):
     beta_leader: Angle = quantity(math.pi / 2, "rad", "leader azimuth beta_L^d")
 
 
-class ReferenceConfig(Section):
-    """The reference stage: the leader's trajectory and the formation (eqs. 3-7)."""
-
-    smooth_start: NonNegFloat = quantity(
-        0.0, "s", "blend every quad's reference (and the geometric controller's payload "
-                  "reference) from its initial state to the formation trajectory with a "
-                  "quintic over this time; 0: the paper's step start")
-
-
 class SimConfig(Section):
     t_final: PositiveFloat = quantity(120.0, "s", "duration of the run")
     dt: PositiveFloat = quantity(0.001, "s", "integrator step (RK4)")
@@ -206,8 +199,9 @@ class Scenario(Section):
     cable: CableParams = CableParams()
     ground: GroundParams = GroundParams()
     formation: FormationParams = FormationParams()
-    leader: Leader = Field(RampLeader(), description="the leader's trajectory; each kind has "
-                                                     "its own keys")
+    leader: Leader = Field(default_factory=default_leader,
+                           description="the leader's trajectory (core/trajectories); each kind "
+                                       "has its own keys")
     reference: ReferenceConfig = ReferenceConfig()
     plant: PlantConfig = PlantConfig()
     controller: ControllerConfig = Field(

@@ -1,5 +1,8 @@
-"""Imports the package's own stage parts, which register themselves (stages.register), then
-the installed part plugins (core/plugins.py)."""
+"""Imports the package's own stage parts and leader trajectories, which register themselves
+(stages.register, trajectories.base.register), then the installed part plugins
+(core/plugins.py)."""
+
+from importlib import import_module
 
 from quadpayload.core import (
     environment,  # noqa: F401
@@ -17,5 +20,10 @@ from quadpayload.core.controllers import (  # noqa: F401
 )
 from quadpayload.core.plants import cable, paper  # noqa: F401
 from quadpayload.core.plugins import load_plugins
+
+# the leader's trajectories, in the order the keys and the messages list them (the default first)
+TRAJECTORIES = ("ramp", "hover", "circle", "waypoints", "lemniscate")
+for _name in TRAJECTORIES:
+    import_module(f"quadpayload.core.trajectories.{_name}")
 
 load_plugins()

@@ -18,7 +18,7 @@ from pathlib import Path
 
 from numba.core import caching
 
-from quadpayload.core.plugins import plugin_source_files
+from quadpayload.core.plugins import from_plugin, plugin_source_files
 
 _PACKAGE = Path(__file__).resolve().parent.parent
 
@@ -69,10 +69,34 @@ class _KernelCacheImpl(caching.CompileResultCacheImpl):
     _locator_classes = [_stamped(c) for c in caching.CompileResultCacheImpl._locator_classes]
 
 
+def portable_module(module: str) -> bool:
+    """True for a module that any process can import by name: the package's or an installed
+    plugin's (not a test's or a script's)."""
+    return module.startswith("quadpayload.") or from_plugin(module)
+
+
+def portable(numba_type) -> bool:
+    """True if every named tuple in ``numba_type`` is of a class of a :func:`portable_module`."""
+    cls = getattr(numba_type, "instance_class", None)
+    if cls is not None and not portable_module(cls.__module__):
+        return False
+    return all(portable(t) for t in getattr(numba_type, "types", ()))
+
+
 class KernelCache(caching.FunctionCache):
     """numba's function cache with the kernel sources' hash as the stamp of every entry."""
 
     _impl_class = _KernelCacheImpl
+
+    def save_overload(self, sig, data):
+        # the index pickles a signature's types by module name, and a process that cannot
+        # import one fails to read the whole index: a package kernel, whose index every
+        # process reads, called with a bundle from outside (a trajectory defined in a test)
+        # is compiled for this process only
+        if (portable_module(self._py_func.__module__)
+                and not all(portable(t) for t in getattr(sig, "args", sig))):
+            return
+        super().save_overload(sig, data)
 
 
 def enable(dispatcher):

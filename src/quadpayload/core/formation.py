@@ -1,10 +1,10 @@
-"""Formation geometry (paper eqs. 3-7, errata R0a, R0b) and the leader trajectories.
+"""Formation geometry (paper eqs. 3-7, errata R0a, R0b) and the smooth start; the leader's
+trajectories are in :mod:`quadpayload.core.trajectories`.
 
 The formation is rigid: every quad's desired x-y position is the leader's plus a constant offset,
 so every desired velocity and acceleration is the leader's, analytically (errata, formation). The
 offsets come from :func:`formation_offsets`, the one implementation of eqs. 3, 5, 6 and 7 that both
-the
-public vectorised API and the compiled kernels use.
+the public vectorised API and the compiled kernels use.
 """
 
 from __future__ import annotations
@@ -15,6 +15,7 @@ import numpy as np
 
 from quadpayload.core import layout as L
 from quadpayload.core.numerics import kernel
+from quadpayload.core.trajectories.base import leader_state
 
 
 def formation_angles(n: int, beta_leader: float) -> np.ndarray:
@@ -129,84 +130,13 @@ def smooth_start_blend(t, duration, start, start_yaw, row):
     row[L.R_PSI] = start_yaw + b * d
 
 
-@kernel(forceinline=True)
-def leader_state(t, traj, out):
-    """Leader's desired position, velocity, acceleration (world frame, m, m/s, m/s^2) and yaw,
-    yaw rate, yaw acceleration at time ``t``, written to ``out[0:12]`` (layout ``R_*``).
-
-    ``traj`` is the flat trajectory vector built by ``assemble`` (layout ``TR_*``).
-    """
-    for k in range(12):
-        out[k] = 0.0
-    kind = int(traj[L.TR_KIND])
-    p = L.TR_P
-    out[L.R_PSI] = traj[L.TR_YAW] + traj[L.TR_YAW_RATE] * t
-    out[L.R_PSID] = traj[L.TR_YAW_RATE]
-    if kind == L.TRAJ_HOVER:
-        for a in range(3):
-            out[L.R_POS + a] = traj[p + a]
-    elif kind == L.TRAJ_RAMP:
-        for a in range(3):
-            out[L.R_POS + a] = traj[p + a] + traj[p + 3 + a] * t
-            out[L.R_VEL + a] = traj[p + 3 + a]
-    elif kind == L.TRAJ_CIRCLE:
-        cx, cy, z = traj[p], traj[p + 1], traj[p + 2]
-        r, w, ph = traj[p + 3], traj[p + 4], traj[p + 5]
-        c = math.cos(w * t + ph)
-        s = math.sin(w * t + ph)
-        out[L.R_POS + 0] = cx + r * c
-        out[L.R_POS + 1] = cy + r * s
-        out[L.R_POS + 2] = z
-        out[L.R_VEL + 0] = -r * w * s
-        out[L.R_VEL + 1] = r * w * c
-        out[L.R_ACC + 0] = -r * w * w * c
-        out[L.R_ACC + 1] = -r * w * w * s
-    else:  # waypoints: rows (t, x, y, z, yaw), minimum-jerk segments, held outside their span
-        count = int(traj[p])
-        row0 = p + 1
-        if t <= traj[row0] or count == 1:
-            for a in range(3):
-                out[L.R_POS + a] = traj[row0 + 1 + a]
-            out[L.R_PSI] = traj[row0 + 4]
-            out[L.R_PSID] = 0.0
-            return
-        last = row0 + 5 * (count - 1)
-        if t >= traj[last]:
-            for a in range(3):
-                out[L.R_POS + a] = traj[last + 1 + a]
-            out[L.R_PSI] = traj[last + 4]
-            out[L.R_PSID] = 0.0
-            return
-        k = 0
-        while traj[row0 + 5 * (k + 1)] < t:
-            k += 1
-        r0 = row0 + 5 * k
-        r1 = r0 + 5
-        duration = traj[r1] - traj[r0]
-        s, ds, dds = _min_jerk((t - traj[r0]) / duration)
-        ds /= duration
-        dds /= duration * duration
-        for a in range(4):  # x, y, z, yaw
-            delta = traj[r1 + 1 + a] - traj[r0 + 1 + a]
-            if a < 3:
-                out[L.R_POS + a] = traj[r0 + 1 + a] + delta * s
-                out[L.R_VEL + a] = delta * ds
-                out[L.R_ACC + a] = delta * dds
-            else:
-                out[L.R_PSI] = traj[r0 + 4] + delta * s
-                out[L.R_PSID] = delta * ds
-                out[L.R_PSIDD] = delta * dds
-
-
 @kernel(inline="always")
-def quad_references(t, traj, quad_offsets, out):
-    """Desired states of every quad at time ``t``: ``out`` is (N, NREF).
-
-    Position = leader + constant formation offset (eq. 7); velocity, acceleration and yaw are the
-    leader's (rigid formation, errata, formation); all quads fly at the leader's altitude.
-    """
-    leader_state(t, traj, out[0])
-    for i in range(1, out.shape[0]):
+def formation_rows(quad_offsets, out):
+    """Rows 1..N-1 of ``out`` (at least N, NREF) from the leader's row 0: position = leader +
+    the constant formation offset ``quad_offsets`` (N, 2) [m] (eq. 7); velocity, acceleration
+    and yaw are the leader's (rigid formation, errata, formation); all quads fly at the
+    leader's altitude."""
+    for i in range(1, quad_offsets.shape[0]):
         for k in range(L.NREF):
             out[i, k] = out[0, k]
         out[i, L.R_POS + 0] += quad_offsets[i, 0]
@@ -214,27 +144,29 @@ def quad_references(t, traj, quad_offsets, out):
 
 
 @kernel(inline="always")
-def payload_reference(t, traj, payload_offset, drop, duration, start, out):
-    """Desired payload state at time ``t`` into ``out`` (NREF,) (layout ``R_*``): the leader's
-    trajectory moved by the constant ``payload_offset`` (2,) [m] (eq. 6) and ``drop`` [m] down
-    (``L cos alpha``, eq. 3), blended from ``start`` (3,) [m] over the smooth start
-    ``duration`` [s]. Its yaw rows are the leader's (unused by the payload)."""
-    leader_state(t, traj, out)
-    out[L.R_POS + 0] += payload_offset[0]
-    out[L.R_POS + 1] += payload_offset[1]
-    out[L.R_POS + 2] -= drop
-    smooth_start_blend(t, duration, start, out[L.R_PSI], out)
+def payload_row(leader, payload_offset, drop, row):
+    """The formation's desired payload state into ``row`` (NREF,) from the leader's row
+    ``leader`` (NREF,): moved by the constant ``payload_offset`` (2,) [m] (eq. 6) and ``drop``
+    [m] down (``L cos alpha``, eq. 3); its yaw rows are the leader's (unused by the payload)."""
+    for k in range(L.NREF):
+        row[k] = leader[k]
+    row[L.R_POS + 0] += payload_offset[0]
+    row[L.R_POS + 1] += payload_offset[1]
+    row[L.R_POS + 2] -= drop
 
 
-def desired_states(times, traj, quad_offsets, *, smooth_start: float = 0.0, start=None,
+def desired_states(times, trajectory, quad_offsets, *, smooth_start: float = 0.0, start=None,
                    start_yaw: float = 0.0) -> np.ndarray:
-    """Vectorised :func:`quad_references` over ``times`` (s): returns (T, N, NREF); with a
+    """Every quad's desired state over ``times`` (s) for the leader ``trajectory`` (a
+    trajectory's parameter bundle, core/trajectories) and the formation offsets
+    ``quad_offsets`` (N, 2) [m] (:func:`formation_rows`): returns (T, N, NREF); with a
     ``smooth_start`` [s], blended from ``start`` (N, 3) [m] and ``start_yaw`` [rad]
     (:func:`smooth_start_blend`)."""
     times = np.atleast_1d(np.asarray(times, dtype=float))
     out = np.empty((times.size, quad_offsets.shape[0], L.NREF))
     for k, t in enumerate(times):
-        quad_references(t, traj, quad_offsets, out[k])
+        leader_state(trajectory, t, out[k, 0])
+        formation_rows(quad_offsets, out[k])
         if smooth_start > 0.0:
             for i in range(quad_offsets.shape[0]):
                 smooth_start_blend(t, smooth_start, start[i], start_yaw, out[k, i])

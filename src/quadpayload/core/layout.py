@@ -24,19 +24,8 @@ STATE_NAMES = ("x", "y", "z", "phi", "theta", "psi",
                "xdot", "ydot", "zdot", "phidot", "thetadot", "psidot")
 NPAY = 6  # payload states
 
-# --- reference (leader trajectory) ------------------------------------------------------------
-TR_KIND = 0
-TR_YAW = 1
-TR_YAW_RATE = 2
-TR_P = 3           # kind-specific parameters start here
-TRAJ_HOVER = 0     # P: x, y, z
-TRAJ_RAMP = 1      # P: x0, y0, z0, vx, vy, vz
-TRAJ_CIRCLE = 2    # P: cx, cy, z, radius, omega, phase
-TRAJ_WAYPOINTS = 3  # P: count, then rows (t, x, y, z, yaw)
-TRAJECTORY_KINDS = {"hover": TRAJ_HOVER, "ramp": TRAJ_RAMP, "circle": TRAJ_CIRCLE,
-                    "waypoints": TRAJ_WAYPOINTS}
-
-# reference row per quad
+# --- reference ----------------------------------------------------------------------------------
+# one row per quad, then one for the payload (stages.Reference)
 NREF = 12
 R_POS = 0      # desired position (3)
 R_VEL = 3      # desired velocity (3)

@@ -1,7 +1,15 @@
-"""The reference stage: the leader's trajectory and the rigid circular formation around it
-(eqs. 3-7, errata, formation), the desired state of every quad at time t, with the optional
-smooth start (``reference.smooth_start``) that blends each quad's reference from its initial
-state to the formation trajectory (:func:`~quadpayload.core.formation.smooth_start_blend`)."""
+"""The reference stage: the desired state of every quad, and of the payload, at time t.
+
+``reference.kind: formation``, the paper's: the leader's trajectory (``leader.kind``, one module
+each in :mod:`quadpayload.core.trajectories`) and the rigid circular formation around it (eqs.
+3-7, errata, formation), with the optional smooth start (``reference.smooth_start``) that
+blends each quad's reference from its initial state to the formation trajectory
+(:func:`~quadpayload.core.formation.smooth_start_blend`). Row N of the reference it fills is
+the payload's desired state: the leader moved by eq. 6's offset and eq. 3's drop, blended from
+the payload's initial position. The geometric controller tracks that row, and the dataset's
+``payload_position_d`` and the payload metrics are taken from the same kernel
+(:func:`payload_references`): one source of truth for the payload's reference.
+"""
 
 from __future__ import annotations
 
@@ -13,73 +21,57 @@ from quadpayload.core import layout as L
 from quadpayload.core.formation import (
     formation_angles,
     formation_offsets,
-    leader_state,
-    payload_reference,
-    quad_references,
+    formation_rows,
+    payload_row,
     smooth_start_blend,
 )
 from quadpayload.core.numerics import kernel
 from quadpayload.core.stages import Reference, get, register
+from quadpayload.core.trajectories.base import leader_state, trajectory_params
 
-# traj: the flat leader-trajectory vector (layout TR_*); offsets: (N, 2) formation offsets of
-# the quads from the leader [m]; smooth_start: blend time [s] (0: the step start); start: (N, 3)
-# initial quad positions [m]; start_yaw: initial yaw of every quad [rad]
-FormationParams = namedtuple("FormationParams", ["traj", "offsets", "smooth_start", "start",
-                                                 "start_yaw"])
-
-
-def trajectory_vector(s) -> np.ndarray:
-    """The leader of scenario ``s`` as the flat vector that ``formation.leader_state`` reads."""
-    ld = s.leader
-    if ld.kind == "waypoints":
-        rows = [(p.t, *p.position, p.yaw) for p in ld.points]
-        v = np.zeros(L.TR_P + 1 + 5 * len(rows))
-        v[L.TR_YAW] = rows[0][4]
-        v[L.TR_P] = len(rows)
-        v[L.TR_P + 1:] = np.asarray(rows, dtype=float).ravel()
-    else:
-        v = np.zeros(L.TR_P + 6)
-        v[L.TR_YAW] = ld.yaw
-        v[L.TR_YAW_RATE] = ld.yaw_rate
-        if ld.kind == "hover":
-            v[L.TR_P:L.TR_P + 3] = ld.position
-        elif ld.kind == "ramp":
-            v[L.TR_P:L.TR_P + 3] = ld.start
-            v[L.TR_P + 3:L.TR_P + 6] = ld.velocity
-        else:
-            v[L.TR_P:L.TR_P + 6] = (*ld.center, ld.altitude, ld.radius, ld.angular_rate,
-                                    ld.phase)
-    v[L.TR_KIND] = L.TRAJECTORY_KINDS[ld.kind]
-    return v
+# trajectory: the leader's trajectory bundle (core/trajectories); offsets: (N, 2) formation
+# offsets of the quads from the leader [m]; smooth_start: blend time [s] (0: the step start);
+# start: (N, 3) initial quad positions [m]; start_yaw: initial yaw of every quad [rad];
+# payload_offset (2,) [m] and drop [m]: the payload's place below the leader (eqs. 3, 6);
+# payload_smooth_start [s] (0 on a plant without a payload) and payload_start (3,) [m]: its
+# blend from the payload's initial position
+FormationParams = namedtuple("FormationParams", [
+    "trajectory", "offsets", "smooth_start", "start", "start_yaw", "payload_offset", "drop",
+    "payload_smooth_start", "payload_start"])
 
 
 def initial_yaw(s) -> float:
     """The leader's desired yaw at t = 0 [rad]."""
-    return float(trajectory_vector(s)[L.TR_YAW])
+    out = np.zeros(L.NREF)
+    leader_state(trajectory_params(s), 0.0, out)
+    return float(out[L.R_PSI])
 
 
 def scenario_context(s) -> dict:
     """What several parts derive from scenario ``s``, computed once per run: the formation
-    ``offsets`` (N, 2) [m], the leader ``traj`` vector, the quads' ``start_positions`` (N, 3)
-    [m] (``initial.quad_positions`` or, where null, on the ground under the formation positions
-    at t = 0) and the azimuths ``beta`` (N,) [rad]."""
+    ``offsets`` (N, 2) [m], the leader's ``trajectory`` bundle, the quads' ``start_positions``
+    (N, 3) [m] (``initial.quad_positions`` or, where null, on the ground under the formation
+    positions at t = 0) and the azimuths ``beta`` (N,) [rad]."""
     n = s.formation.n
     _, offsets = formation_offsets(n, s.cable.length, s.formation.alpha, s.formation.beta_leader)
-    traj = trajectory_vector(s)
+    trajectory = trajectory_params(s)
     if s.initial.quad_positions is not None:
         start = np.asarray(s.initial.quad_positions, dtype=float)
     else:  # at rest on the ground under the formation positions at t = 0
         ref = np.zeros(L.NREF)
-        leader_state(0.0, traj, ref)
+        leader_state(trajectory, 0.0, ref)
         start = np.zeros((n, 3))
         start[:, :2] = ref[:2] + offsets
-    return {"offsets": offsets, "traj": traj, "start_positions": start,
+    return {"offsets": offsets, "trajectory": trajectory, "start_positions": start,
             "beta": formation_angles(n, s.formation.beta_leader)}
 
 
 def payload_start(s, context: dict) -> np.ndarray:
-    """The payload's initial position (3,) [m] on a plant with a payload (the plant's own
-    initial state, so the reference and the run agree)."""
+    """The payload's initial position (3,) [m] on a plant with a payload: ``context``'s
+    ``payload_start`` where given, else the plant's own initial state (so the reference and the
+    run agree)."""
+    if context.get("payload_start") is not None:
+        return np.asarray(context["payload_start"], dtype=float).copy()
     plant = get("plant", s.plant.model)
     off = L.NX * s.formation.n
     return np.asarray(plant.initial_states(s, context), dtype=float)[off:off + 3].copy()
@@ -94,50 +86,62 @@ def payload_geometry(s) -> tuple[np.ndarray, float]:
 
 
 def payload_references(s, times: np.ndarray, start: np.ndarray | None = None) -> np.ndarray:
-    """The desired payload state (T, NREF) at ``times`` (T,) [s] of scenario ``s``: the leader
-    moved by the formation's payload offset and cable drop, with the smooth start from the
-    payload's initial position ``start`` (3,) [m] (default: the plant's initial state). The
-    geometric controller tracks it (core/controllers/geometric.py); the dataset's
-    ``payload_position_d`` and the payload metrics are taken from it."""
+    """The desired payload state (T, NREF) at ``times`` (T,) [s] of scenario ``s``: row N of
+    its reference stage's output, with the smooth start from the payload's initial position
+    ``start`` (3,) [m] (default: the plant's initial state). The dataset's
+    ``payload_position_d`` and the payload metrics are taken from it; the geometric
+    controller reads the same row in the run."""
     times = np.atleast_1d(np.asarray(times, dtype=float))
-    traj = trajectory_vector(s)
-    offset, drop = payload_geometry(s)
-    # a plant without a payload (P1) has no payload start to blend from: its desired payload
-    # position is the formation's
-    duration = float(s.reference.smooth_start) if get("plant", s.plant.model).has_payload \
-        else 0.0
-    if start is None:
-        start = payload_start(s, scenario_context(s)) if duration > 0.0 else np.zeros(3)
-    out = np.zeros((times.size, L.NREF))
+    context = scenario_context(s)
+    if start is not None:
+        context["payload_start"] = start
+    part = get("reference", s.reference.kind)
+    p = part.params(s, context)
+    fn = part.reference_kernel()  # what dispatch.reference calls, looked up once
+    n = s.formation.n
+    out = np.zeros((times.size, n + 1, L.NREF))
     for k, t in enumerate(times):
-        payload_reference(t, traj, offset, drop, duration, np.asarray(start, dtype=float),
-                          out[k])
-    return out
+        fn(p, t, out[k])
+    return out[:, n].copy()
 
 
 @kernel(forceinline=True)
 def _reference(p, t, out):
-    quad_references(t, p.traj, p.offsets, out)
+    n = p.offsets.shape[0]
+    leader_state(p.trajectory, t, out[0])
+    formation_rows(p.offsets, out)
+    payload_row(out[0], p.payload_offset, p.drop, out[n])  # before row 0's own blend
     if p.smooth_start > 0.0:
-        for i in range(out.shape[0]):
+        for i in range(n):
             smooth_start_blend(t, p.smooth_start, p.start[i], p.start_yaw, out[i])
+    smooth_start_blend(t, p.payload_smooth_start, p.payload_start, out[n, L.R_PSI], out[n])
 
 
 class FormationReference(Reference):
     """The paper's reference: leader trajectory plus constant formation offsets, with the
-    optional smooth start from the quads' initial state."""
+    optional smooth start from the quads' (and the payload's) initial state."""
 
     kind = "formation"
     label = "leader trajectory and circular formation (eqs. 3-7)"
     params_type = FormationParams
 
     def params(self, scenario, context):
-        return FormationParams(traj=context["traj"],
+        s = scenario
+        offset, drop = payload_geometry(s)
+        # a plant without a payload (P1) has no payload start to blend from: its desired
+        # payload position is the formation's
+        duration = (float(s.reference.smooth_start) if get("plant", s.plant.model).has_payload
+                    else 0.0)
+        start = payload_start(s, context) if duration > 0.0 else np.zeros(3)
+        return FormationParams(trajectory=context["trajectory"],
                                offsets=np.ascontiguousarray(context["offsets"]),
-                               smooth_start=float(scenario.reference.smooth_start),
+                               smooth_start=float(s.reference.smooth_start),
                                start=np.ascontiguousarray(context["start_positions"],
                                                           dtype=float),
-                               start_yaw=float(scenario.initial.quad_yaw))
+                               start_yaw=float(s.initial.quad_yaw),
+                               payload_offset=np.ascontiguousarray(offset, dtype=float),
+                               drop=drop, payload_smooth_start=duration,
+                               payload_start=np.ascontiguousarray(start, dtype=float))
 
     def reference_kernel(self):
         return _reference

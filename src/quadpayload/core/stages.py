@@ -124,7 +124,10 @@ class Part:
 
 
 class Reference(Part):
-    """Desired state of every quad: ``reference_kernel()(p, t, out)``, out (N, NREF)."""
+    """Desired states: ``reference_kernel()(p, t, out)`` fills ``out`` (N + 1, NREF) (layout
+    ``R_*``): rows 0..N-1 every quad's, row N the payload's (on a plant without a payload, where
+    the payload would be). Every consumer of a desired state reads it there: the controllers,
+    the log, the dataset (``core.reference.payload_references``)."""
 
     stage = "reference"
 

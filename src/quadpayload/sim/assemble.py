@@ -18,17 +18,20 @@ from __future__ import annotations
 from collections import namedtuple
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
+from quadpayload.core import compile_cache
 from quadpayload.core import layout as L
 from quadpayload.core.plants.quadrotor import TRIG_WIDTH
 from quadpayload.core.reference import scenario_context
 from quadpayload.core.stages import STAGES, Diagnostic, Part, get
 
 Loop = namedtuple("Loop", STAGES)
-# ref: (N, NREF) reference rows; u: inputs of a continuous evaluation; u_held, rate_held: the
-# held inputs and controller-state rates of sampled control; u_scratch, rate_scratch: an
-# evaluation whose outputs are not applied (logging between samples); stages, ytmp: RK4 stages
+# ref: (N + 1, NREF) reference rows (stages.Reference: the quads', then the payload's); u:
+# inputs of a continuous evaluation; u_held, rate_held: the held inputs and controller-state
+# rates of sampled control; u_scratch, rate_scratch: an evaluation whose outputs are not
+# applied (logging between samples); stages, ytmp: RK4 stages
 # meas, meas_trig: the measured plant state (and the 3 N values after it, stages.Sensors)
 # and its trig, u_applied: the applied inputs (unused
 # where the sensors or actuators pass their input through); act_rate_scratch: the actuators'
@@ -92,8 +95,10 @@ class Assembly:
 
     @property
     def cacheable(self) -> bool:
-        """Every part is one whose compiled code may be cached on disk."""
-        return all(p.is_cacheable for p in self.parts.values())
+        """Every part is one whose compiled code may be cached on disk, and so is every bundle
+        its parameters hold (a trajectory's, core/trajectories)."""
+        return (all(p.is_cacheable for p in self.parts.values())
+                and compile_cache.portable(numba.typeof(self.loop)))
 
     @property
     def columns(self) -> list[tuple[Diagnostic, int]]:
@@ -111,7 +116,7 @@ class Assembly:
         s, ctx = self.scenario, self.context
         n, ny = self.n, self.y0.size
         return LoopWork(
-            ref=np.zeros((n, L.NREF)), u=np.zeros((n, 4)), u_held=np.zeros((n, 4)),
+            ref=np.zeros((n + 1, L.NREF)), u=np.zeros((n, 4)), u_held=np.zeros((n, 4)),
             u_scratch=np.zeros((n, 4)), rate_held=np.zeros(self.n_z),
             rate_scratch=np.zeros(self.n_z), stages=np.zeros((4, ny)), ytmp=np.zeros(ny),
             meas=np.zeros(self.n_plant + 3 * n), meas_trig=np.zeros((n, TRIG_WIDTH)),
@@ -121,7 +126,7 @@ class Assembly:
 
 def parts_of(s) -> dict[str, Part]:
     """The registered part of every stage that scenario ``s`` selects."""
-    parts = {"reference": get("reference", "formation"),
+    parts = {"reference": get("reference", s.reference.kind),
              "sensors": get("sensors", s.sensors.model),
              "controller": get("controller", s.controller.kind),
              "actuators": get("actuators", s.actuators.model),

@@ -7,9 +7,9 @@ mapping to u1..u4 and the gain design).
 Three loops, each faster than the one it serves:
 
 1. **payload** (PD on R^3): the net cable force ``F = m_L (a_d + k_x e_x + k_v e_v + g e3)``
-   (+ the payload's drag at its desired velocity), on the payload reference of
-   :func:`~quadpayload.core.formation.payload_reference` (the leader moved by the formation's
-   payload offset and cable drop, blended by the smooth start);
+   (+ the payload's drag at its desired velocity), on the payload's row of the reference
+   stage (core/reference.py: the leader moved by the formation's payload offset and cable drop,
+   blended by the smooth start), the row the dataset's ``payload_position_d`` comes from;
 2. **tension split**: ``mu_i = F/N + t_d (q_i^d - mean_j q_j^d)``, the minimum-norm share plus
    internal forces in the null space of ``sum_i mu_i`` (:func:`tension_split`) that hold the
    design cable directions ``q_i^d`` (angle alpha from the vertical, azimuth beta_i);
@@ -41,9 +41,9 @@ from quadpayload.core.controllers.attitude import (
     so3_attitude_error,
 )
 from quadpayload.core.controllers.tracking import rotor_command_saturated
-from quadpayload.core.formation import _min_jerk, payload_reference
+from quadpayload.core.formation import _min_jerk
 from quadpayload.core.numerics import kernel
-from quadpayload.core.reference import payload_geometry, payload_start
+from quadpayload.core.reference import payload_start
 from quadpayload.core.stages import Controller, Diagnostic, get, register
 
 # a cable shorter than its rest length by more than this is slack: no tension feed-forward
@@ -102,20 +102,20 @@ def check_payload_plant(model: str) -> None:
                          f"(plant.model: cable); plant.model {model!r} has none")
 
 
-# quad: nominal QuadParams; n: quads; traj, payload_offset (2,), drop, smooth_start: the
-# payload reference; payload_start (3,) [m]; q_start (N, 3): initial cable directions; qd (N, 3):
-# design cable directions (payload -> quad); qd_mean_z: mean of their z components; ml [kg],
+# quad: nominal QuadParams; n: quads; smooth_start [s]: the cable directions' blend from
+# q_start (N, 3), the initial cable directions; qd (N, 3): design cable directions (payload ->
+# quad); qd_mean_z: mean of their z components; ml [kg],
 # g [m/s^2], length [m], kc: cable stiffness [N/m]; payload_drag [N s/m] (0: no feed-forward);
 # quad_drag: 1.0 / 0.0; kx, kv [1/s^2, 1/s]; kq, kw [1/s^2, 1/s]; kR, kOm [1/s^2, 1/s]; ki
 # [1/s^3] and integral: the payload loop's integral (3 controller states); anti_windup, f_max,
 # b_over_d: it stops while a quad's rotor command leaves [0, f_max] (tracking.py)
 GeometricParams = namedtuple("GeometricParams", [
-    "quad", "n", "traj", "payload_offset", "drop", "smooth_start", "payload_start", "q_start",
-    "qd", "qd_mean_z", "ml", "g", "length", "kc", "payload_drag", "quad_drag", "kx", "kv", "kq",
-    "kw", "kR", "kOm", "ki", "integral", "anti_windup", "f_max", "b_over_d"])
-# pref: payload reference row; force: net cable force F (3,); mu (N, 3): the split;
-# direction_error (N,): angle between the cable and its desired direction [rad]
-GeometricWork = namedtuple("GeometricWork", ["pref", "force", "mu", "direction_error"])
+    "quad", "n", "smooth_start", "q_start", "qd", "qd_mean_z", "ml", "g", "length", "kc",
+    "payload_drag", "quad_drag", "kx", "kv", "kq", "kw", "kR", "kOm", "ki", "integral",
+    "anti_windup", "f_max", "b_over_d"])
+# force: net cable force F (3,); mu (N, 3): the split; direction_error (N,): angle between the
+# cable and its desired direction [rad]
+GeometricWork = namedtuple("GeometricWork", ["force", "mu", "direction_error"])
 
 
 def design_directions(alpha: float, beta: np.ndarray) -> np.ndarray:
@@ -177,9 +177,7 @@ def _control(p, t, meas, trig, ref, z, work, plant, plant_work, u, z_rate):
     qp = p.quad
     m = qp.m
     off = L.NX * n
-    pref = work.pref
-    payload_reference(t, p.traj, p.payload_offset, p.drop, p.smooth_start, p.payload_start,
-                      pref)
+    pref = ref[n]  # the payload's desired state (stages.Reference)
     xl = meas[off: off + 3]
     vl = meas[off + 3: off + 6]
     # payload loop: the commanded payload acceleration and the net cable force
@@ -298,7 +296,6 @@ class Geometric(Controller):
         c = s.controller
         n = s.formation.n
         qd = design_directions(s.formation.alpha, context["beta"])
-        offset, drop = payload_geometry(s)
         start = payload_start(s, context)
         rel = np.asarray(context["start_positions"], dtype=float) - start
         dist = np.linalg.norm(rel, axis=1)
@@ -313,9 +310,7 @@ class Geometric(Controller):
         f_max = force_limit(s) if s.actuators.model != "ideal" else math.inf
         q = s.quadrotor
         return GeometricParams(
-            quad=nominal_quad(s), n=n, traj=context["traj"],
-            payload_offset=np.ascontiguousarray(offset, dtype=float), drop=drop,
-            smooth_start=float(s.reference.smooth_start), payload_start=start,
+            quad=nominal_quad(s), n=n, smooth_start=float(s.reference.smooth_start),
             q_start=np.ascontiguousarray(q_start), qd=np.ascontiguousarray(qd),
             qd_mean_z=float(qd[:, 2].mean()), ml=float(s.payload.mass),
             g=float(s.quadrotor.gravity), length=float(s.cable.length),
@@ -332,7 +327,7 @@ class Geometric(Controller):
 
     def work(self, scenario, context):
         n = scenario.formation.n
-        return GeometricWork(pref=np.zeros(L.NREF), force=np.zeros(3), mu=np.zeros((n, 3)),
+        return GeometricWork(force=np.zeros(3), mu=np.zeros((n, 3)),
                              direction_error=np.zeros(n))
 
     def control_kernel(self, plant):

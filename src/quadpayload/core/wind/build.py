@@ -17,9 +17,8 @@ import numpy as np
 
 from quadpayload.config.wind import LOW_ALTITUDE_RANGE, WindConfig
 from quadpayload.core import layout as L
-from quadpayload.core.formation import leader_state
-from quadpayload.core.reference import trajectory_vector
 from quadpayload.core.streams import NormalStream
+from quadpayload.core.trajectories.base import leader_state, trajectory_params
 from quadpayload.core.wind.dryden import (
     N_STATES,
     DrydenDiscrete,
@@ -53,10 +52,10 @@ class FlightConditions(NamedTuple):
 
 def leader_path(scenario, samples: int = 513) -> tuple[np.ndarray, np.ndarray]:
     """The leader's positions and velocities (samples, 3) at evenly spaced times over the run."""
-    traj = trajectory_vector(scenario)
+    trajectory = trajectory_params(scenario)
     out = np.empty((samples, L.NREF))
     for k, t in enumerate(np.linspace(0.0, scenario.sim.t_final, samples)):
-        leader_state(t, traj, out[k])
+        leader_state(trajectory, t, out[k])
     return out[:, L.R_POS:L.R_POS + 3].copy(), out[:, L.R_VEL:L.R_VEL + 3].copy()
 
 
