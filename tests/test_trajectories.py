@@ -73,22 +73,24 @@ def test_the_lemniscate_from_a_scenario_and_the_command_line():
 
 
 def test_a_closed_loop_tracks_the_lemniscate():
-    # SMC with known dynamics on P1, the quads starting at their formation positions at 6 m:
-    # after the first seconds every quad stays within a few centimetres of its reference on a
-    # figure eight whose acceleration is never zero (|a_y| up to 4 b w^2 = 0.5 m/s^2)
-    s = load_scenario("paper-smc-known", {"leader": LEMNISCATE, "sim.t_final": 30.0,
-                                          "initial.quad_positions": None})
-    start = scenario_context(s)["start_positions"].copy()
-    start[:, 2] = 6.0
-    r = simulate(s.model_copy(update={"initial": s.initial.model_copy(
-        update={"quad_positions": [tuple(q) for q in start]})}))
+    # the geometric payload controller on the cable plant, from the ground with its 5 s smooth
+    # start: after 10 s the payload stays within 20 cm of its reference (0.15 m at most in a
+    # 30 s run, where the lobes turn) on a figure eight 8 m by 5 m whose acceleration is never
+    # zero (|a_y| up to 4 b w^2 = 0.9 m/s^2)
+    leader = {"kind": "lemniscate", "half_width": 4.0, "angular_rate": 0.3}
+    s = load_scenario("cable-geometric", {"leader": leader, "sim.t_final": 15.0})
+    r = simulate(s)
     assert r.completed
-    err = np.linalg.norm(r.position_error, axis=2).max(axis=1)
+    desired = r.payload_position_d
+    err = np.linalg.norm(desired - r.payload_states[:, 0:3], axis=1)
     late = r.time >= 10.0
-    assert err[late].max() < 0.05
-    # the reference it tracked is the lemniscate's, moved by the formation offsets
-    np.testing.assert_allclose(r.reference[:, 0], np.array([_row(trajectory_params(s), t)
-                                                            for t in r.time]), atol=0)
+    assert err[late].max() < 0.2
+    assert np.ptp(desired[late, 0]) > 3.0 and np.ptp(desired[late, 1]) > 1.5  # it flew the eight
+    # the leader's logged reference is the lemniscate's once the smooth start is over
+    p = trajectory_params(s)
+    after = r.time >= s.reference.smooth_start
+    np.testing.assert_allclose(r.reference[after, 0],
+                               np.array([_row(p, t) for t in r.time[after]]), atol=1e-12)
 
 
 # --- a trajectory registered from outside the package ------------------------------------------
