@@ -21,6 +21,7 @@ from quadpayload.config.leader import YawAtRate, leader_sections
 from quadpayload.config.scenario import ScenarioError, parse_overrides
 from quadpayload.core import compile_cache
 from quadpayload.core import layout as L
+from quadpayload.core.builtin import TRAJECTORIES
 from quadpayload.core.dispatch import reference
 from quadpayload.core.numerics import kernel
 from quadpayload.core.reference import payload_references, scenario_context
@@ -28,6 +29,7 @@ from quadpayload.core.stages import get
 from quadpayload.core.trajectories import base
 from quadpayload.core.trajectories.base import leader_state, trajectory_params
 from quadpayload.sim.assemble import assemble
+from quadpayload.sim.check import ConformanceError, check_trajectory
 
 LEMNISCATE = {"kind": "lemniscate", "center": [2.0, -1.0], "altitude": 6.0, "half_width": 4.0,
               "angular_rate": 0.5, "phase": 0.0}
@@ -179,6 +181,52 @@ def test_a_bundle_type_claimed_twice_is_refused_at_registration():
     with pytest.raises(ValueError, match="Twin: params_type CircleParams is the bundle of "
                                          "trajectory 'circle'"):
         base.register(Twin())
+
+
+# --- the conformance check -------------------------------------------------------------------
+
+WAYPOINTS = {"points": [{"t": 1.0, "position": [0.0, 0.0, 2.0]},
+                        {"t": 4.0, "position": [3.0, -1.0, 8.0], "yaw": -0.4},
+                        {"t": 9.0, "position": [5.0, 2.0, 6.0], "yaw": 1.0}]}
+
+
+@pytest.mark.parametrize("kind", TRAJECTORIES)
+def test_every_package_trajectory_passes_the_conformance_check(kind):
+    leader = WAYPOINTS if kind == "waypoints" else {"yaw_rate": 0.2}
+    passed = check_trajectory(kind, leader=leader)
+    assert len(passed) == 3
+
+
+class WrongHelixLeader(HelixLeader):
+    kind: Literal["wrong_helix"] = "wrong_helix"
+
+
+class WrongHelix(Helix):
+    kind = "wrong_helix"
+    section = WrongHelixLeader
+    params_type = namedtuple("WrongHelixParams", HelixParams._fields)
+
+    def params(self, section):
+        return self.params_type(*Helix.params(self, section))
+
+    def kernel(self):
+        return _wrong_helix
+
+
+@kernel(forceinline=True)
+def _wrong_helix(p, t, out):
+    _helix(p, t, out)
+    out[L.R_ACC + 1] = -p.r * p.w * math.sin(p.w * t)  # w^2 missing
+
+
+def test_the_conformance_check_finds_a_wrong_derivative():
+    base.register(WrongHelix())
+    try:
+        with pytest.raises(ConformanceError, match="trajectory wrong_helix acceleration: at t "
+                                                   "= 0.0137 s it is"):
+            check_trajectory("wrong_helix")
+    finally:
+        base.unregister("wrong_helix")
 
 
 # --- reference.kind and the payload's row -------------------------------------------------------

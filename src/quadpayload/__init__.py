@@ -21,6 +21,7 @@ _LAZY: dict[str, str] = {
     "check_actuators": "sim.check:check_actuators",
     "check_controller": "sim.check:check_controller",
     "check_plant": "sim.check:check_plant",
+    "check_trajectory": "sim.check:check_trajectory",
     "formation_offsets": "core.formation:formation_offsets",
     "formation_positions": "core.formation:formation_positions",
     "load_result": "sim.store:load_result",

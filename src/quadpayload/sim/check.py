@@ -3,7 +3,8 @@
 :func:`check_controller`, :func:`check_plant` and :func:`check_actuators` take a registered
 kind and verify what the engine relies on: the bundles the part builds, the sizes of its
 states, finite outputs of its compiled functions on a sampled set of states, determinism, that a
-batch run equals a single run bit for bit, and that every diagnostic it declares is logged. Each
+batch run equals a single run bit for bit, and that every diagnostic it declares is logged.
+:func:`check_trajectory` verifies a leader trajectory's row and its analytic derivatives. Each
 raises :class:`ConformanceError` naming the first check that failed and returns the names of the
 checks that passed. The test suite runs them over every registered part.
 """
@@ -198,4 +199,59 @@ def check_actuators(kind: str, *, controller: str = "smc_known", seed: int = 0) 
                  f"{label} states", "a pass-through part has neither states nor diagnostics")
         _check_rhs(a, rng, label, passed)
         _check_run(scenario, passed, part.diagnostics, label)
+    return passed
+
+
+# the times a trajectory is checked at: over 30 s, none on a round number (a waypoint's time)
+_TRAJECTORY_TIMES = 0.0137 + 0.7731 * np.arange(40)
+_STEP = 1e-5  # s, of the central differences
+_DERIVATIVES = (("velocity", L.R_POS, L.R_VEL, 3), ("acceleration", L.R_VEL, L.R_ACC, 3),
+                ("yaw rate", L.R_PSI, L.R_PSID, 1), ("yaw acceleration", L.R_PSID, L.R_PSIDD, 1))
+
+
+def check_trajectory(kind: str, *, leader: dict | None = None) -> list[str]:
+    """Check the registered leader trajectory ``kind`` (core/trajectories) with the keys
+    ``leader`` (default: its section's defaults): its section and bundle, that its kernel writes
+    every entry of the row, finite and deterministic, and that its velocity, acceleration, yaw
+    rate and yaw acceleration are the derivatives of its position, velocity, yaw and yaw rate
+    (central differences at 40 times over 30 s, to 1e-6 relative). Returns the checks passed;
+    raises :class:`ConformanceError`."""
+    from quadpayload.config.leader import LeaderSection
+    from quadpayload.config.scenario import load_scenario
+    from quadpayload.core.trajectories import base
+
+    trajectory = base.get(kind)
+    label = f"trajectory {kind}"
+    _require(isinstance(trajectory.section, type)
+             and issubclass(trajectory.section, LeaderSection), f"{label} section",
+             "its section must subclass config.leader.LeaderSection")
+    s = load_scenario("paper-smc-known", {"leader": {**(leader or {}), "kind": kind}})
+    p = base.trajectory_params(s)
+    _require(type(p) is trajectory.params_type, f"{label} params",
+             f"params() built a {type(p).__name__}; its params_type is "
+             f"{trajectory.params_type.__name__}")
+    passed = [f"{label}: section and bundle"]
+
+    def rows(times: np.ndarray) -> np.ndarray:
+        out = np.full((times.size, L.NREF), np.nan)  # an entry left unwritten stays NaN
+        for k, t in enumerate(times):
+            base.leader_state(p, float(t), out[k])
+        return out
+
+    at = rows(_TRAJECTORY_TIMES)
+    _require(np.isfinite(at).all(), f"{label} row",
+             "the kernel leaves an entry of the row unwritten or writes a non-finite one")
+    _require(np.array_equal(at, rows(_TRAJECTORY_TIMES)), f"{label} determinism",
+             "two calls at the same time differ")
+    passed.append(f"{label}: every entry written, finite, deterministic")
+    slope = (rows(_TRAJECTORY_TIMES + _STEP) - rows(_TRAJECTORY_TIMES - _STEP)) / (2 * _STEP)
+    for name, value, rate, width in _DERIVATIVES:
+        fd, analytic = slope[:, value:value + width], at[:, rate:rate + width]
+        bad = np.argwhere(np.abs(fd - analytic) > 1e-6 * (1.0 + np.abs(analytic)))
+        if bad.size:
+            k, a = bad[0]
+            _require(False, f"{label} {name}",
+                     f"at t = {_TRAJECTORY_TIMES[k]:.4g} s it is {analytic[k, a]:.9g}; central "
+                     f"differences give {fd[k, a]:.9g}")
+    passed.append(f"{label}: velocity, acceleration and yaw rates equal central differences")
     return passed
