@@ -15,10 +15,10 @@ its blocks.
 
 from __future__ import annotations
 
+import functools
 from collections import namedtuple
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
 from quadpayload.core import compile_cache
@@ -93,12 +93,11 @@ class Assembly:
     def has_payload(self) -> bool:
         return self.sizes.has_payload
 
-    @property
+    @functools.cached_property
     def cacheable(self) -> bool:
         """Every part is one whose compiled code may be cached on disk, and so is every bundle
         its parameters hold (a trajectory's, core/trajectories)."""
-        return (all(p.is_cacheable for p in self.parts.values())
-                and compile_cache.portable(numba.typeof(self.loop)))
+        return all(p.is_cacheable for p in self.parts.values()) and _portable(self.loop)
 
     @property
     def columns(self) -> list[tuple[Diagnostic, int]]:
@@ -122,6 +121,16 @@ class Assembly:
             meas=np.zeros(self.n_plant + 3 * n), meas_trig=np.zeros((n, TRIG_WIDTH)),
             u_applied=np.zeros((n, 4)), act_rate_scratch=np.zeros(self.n_act),
             **{stage: self.parts[stage].work(s, ctx) for stage in STAGES})
+
+
+def _portable(bundle) -> bool:
+    """Every named tuple in ``bundle`` is of a class that another process can import
+    (:func:`~quadpayload.core.compile_cache.portable_module`)."""
+    if not isinstance(bundle, tuple):
+        return True
+    if hasattr(bundle, "_fields") and not compile_cache.portable_module(type(bundle).__module__):
+        return False
+    return all(_portable(v) for v in bundle)
 
 
 def parts_of(s) -> dict[str, Part]:
