@@ -32,12 +32,13 @@ from quadpayload.core.trajectories.base import leader_state, trajectory_params
 # trajectory: the leader's trajectory bundle (core/trajectories); offsets: (N, 2) formation
 # offsets of the quads from the leader [m]; smooth_start: blend time [s] (0: the step start);
 # start: (N, 3) initial quad positions [m]; start_yaw: initial yaw of every quad [rad];
+# payload_row: fill row N (a run on a plant with a payload, and payload_references);
 # payload_offset (2,) [m] and drop [m]: the payload's place below the leader (eqs. 3, 6);
 # payload_smooth_start [s] (0 on a plant without a payload) and payload_start (3,) [m]: its
 # blend from the payload's initial position
 FormationParams = namedtuple("FormationParams", [
-    "trajectory", "offsets", "smooth_start", "start", "start_yaw", "payload_offset", "drop",
-    "payload_smooth_start", "payload_start"])
+    "trajectory", "offsets", "smooth_start", "start", "start_yaw", "payload_row",
+    "payload_offset", "drop", "payload_smooth_start", "payload_start"])
 
 
 def initial_yaw(s) -> float:
@@ -93,6 +94,7 @@ def payload_references(s, times: np.ndarray, start: np.ndarray | None = None) ->
     controller reads the same row in the run."""
     times = np.atleast_1d(np.asarray(times, dtype=float))
     context = scenario_context(s)
+    context["payload_row"] = True  # on a plant without a payload too: where it would be
     if start is not None:
         context["payload_start"] = start
     part = get("reference", s.reference.kind)
@@ -110,11 +112,12 @@ def _reference(p, t, out):
     n = p.offsets.shape[0]
     leader_state(p.trajectory, t, out[0])
     formation_rows(p.offsets, out)
-    payload_row(out[0], p.payload_offset, p.drop, out[n])  # before row 0's own blend
+    if p.payload_row:  # from the leader's row before its own blend
+        payload_row(out[0], p.payload_offset, p.drop, out[n])
+        smooth_start_blend(t, p.payload_smooth_start, p.payload_start, out[n, L.R_PSI], out[n])
     if p.smooth_start > 0.0:
         for i in range(n):
             smooth_start_blend(t, p.smooth_start, p.start[i], p.start_yaw, out[i])
-    smooth_start_blend(t, p.payload_smooth_start, p.payload_start, out[n, L.R_PSI], out[n])
 
 
 class FormationReference(Reference):
@@ -128,10 +131,10 @@ class FormationReference(Reference):
     def params(self, scenario, context):
         s = scenario
         offset, drop = payload_geometry(s)
+        has_payload = get("plant", s.plant.model).has_payload
         # a plant without a payload (P1) has no payload start to blend from: its desired
         # payload position is the formation's
-        duration = (float(s.reference.smooth_start) if get("plant", s.plant.model).has_payload
-                    else 0.0)
+        duration = float(s.reference.smooth_start) if has_payload else 0.0
         start = payload_start(s, context) if duration > 0.0 else np.zeros(3)
         return FormationParams(trajectory=context["trajectory"],
                                offsets=np.ascontiguousarray(context["offsets"]),
@@ -139,6 +142,7 @@ class FormationReference(Reference):
                                start=np.ascontiguousarray(context["start_positions"],
                                                           dtype=float),
                                start_yaw=float(s.initial.quad_yaw),
+                               payload_row=has_payload or bool(context.get("payload_row")),
                                payload_offset=np.ascontiguousarray(offset, dtype=float),
                                drop=drop, payload_smooth_start=duration,
                                payload_start=np.ascontiguousarray(start, dtype=float))

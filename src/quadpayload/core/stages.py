@@ -125,9 +125,10 @@ class Part:
 
 class Reference(Part):
     """Desired states: ``reference_kernel()(p, t, out)`` fills ``out`` (N + 1, NREF) (layout
-    ``R_*``): rows 0..N-1 every quad's, row N the payload's (on a plant without a payload, where
-    the payload would be). Every consumer of a desired state reads it there: the controllers,
-    the log, the dataset (``core.reference.payload_references``)."""
+    ``R_*``): rows 0..N-1 every quad's, row N the payload's on a plant with a payload (and where
+    the payload would be when ``context["payload_row"]`` asks for it, as
+    ``core.reference.payload_references`` does for the dataset). Every consumer of a desired
+    state reads it there: the controllers, the log, the dataset."""
 
     stage = "reference"
 
