@@ -156,7 +156,8 @@ def test_a_trajectory_registered_outside_the_package_is_usable_by_a_scenario(hel
     c, sn = math.cos(1.0), math.sin(1.0)
     np.testing.assert_allclose(out[0, 0:9], [3 * c, 3 * sn, 5.2, -1.5 * sn, 1.5 * c, 0.1,
                                              -0.75 * c, -0.75 * sn, 0.0], atol=1e-12)
-    np.testing.assert_allclose(out[1:, 3:], np.broadcast_to(out[0, 3:], out[1:, 3:].shape),
+    quads = out[1:s.formation.n]  # the quads' rows: the leader's rates (row N: the payload's)
+    np.testing.assert_allclose(quads[:, 3:], np.broadcast_to(out[0, 3:], quads[:, 3:].shape),
                                atol=0)
     # and its bundle keeps the run out of the disk cache (its module is not importable
     # elsewhere); the package's own trajectories do not
