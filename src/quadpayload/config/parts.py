@@ -1,8 +1,8 @@
 """The parts a scenario selects, one per stage: the kinds each stage knows (from the one
-registry of parts, config/registry.py), the checks of the selected parts, the ``plant`` /
-``sensors`` / ``actuators`` / ``environment`` sections that name a registered part with their
-keys, and the ``controller`` section, whose keys are those of the registered controller it
-names.
+registry of parts, config/registry.py), the checks of the selected parts, the ``reference`` /
+``plant`` / ``sensors`` / ``actuators`` / ``environment`` sections that name a registered part
+with their keys, and the ``controller`` section, whose keys are those of the registered
+controller it names.
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ from pydantic import (
 
 from quadpayload.config import registry
 from quadpayload.config.fields import (
+    NonNegFloat,
     PositiveFloat,
     Section,
     quantity,
@@ -89,9 +90,30 @@ class _StageChoice(Section):
     """A section whose ``model`` names a registered part of ``stage`` (stages.py)."""
 
     stage: ClassVar[str] = ""
+    choice_key: ClassVar[str] = "model"  # the key that names the part
     model: str
 
     @field_validator("model")
+    @classmethod
+    def _known(cls, value):
+        return _registered(cls.stage, value)
+
+
+class ReferenceConfig(Section):
+    """The reference stage: ``kind`` names a registered reference part (formation: the
+    leader's trajectory and the formation, eqs. 3-7)."""
+
+    stage: ClassVar[str] = "reference"
+    choice_key: ClassVar[str] = "kind"
+    kind: str = Field("formation", description="a registered reference part; formation: the "
+                                               "leader's trajectory and the circular "
+                                               "formation around it (eqs. 3-7)")
+    smooth_start: NonNegFloat = quantity(
+        0.0, "s", "blend every quad's reference (and the payload's) from its initial state to "
+                  "the formation trajectory with a quintic over this time; 0: the paper's step "
+                  "start")
+
+    @field_validator("kind")
     @classmethod
     def _known(cls, value):
         return _registered(cls.stage, value)

@@ -80,7 +80,7 @@ def registered(stage: str) -> dict[str, Any]:
 
 def selection(scenario) -> dict[str, str]:
     """The kind of every stage that ``scenario`` selects (its keys name them)."""
-    return {"reference": "formation",
+    return {"reference": scenario.reference.kind,
             "sensors": scenario.sensors.model,
             "controller": scenario.controller.kind,
             "actuators": scenario.actuators.model,
