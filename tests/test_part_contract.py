@@ -323,3 +323,31 @@ def test_the_declared_kernel_parameters_are_those_the_engine_passes(function, st
     declared = getattr(stages, stage_class).kernels[method]
     assert len(passed) == len(declared)
     assert passed[:2] == declared[:2]  # the bundle first, then t (or the state)
+
+
+# --- a leader trajectory keeps the same contract ----------------------------------------------
+
+def test_a_trajectory_without_a_kernel_is_refused_at_its_class_statement():
+    from quadpayload.core.trajectories import base
+
+    with pytest.raises(PartError, match=r"Still \(trajectory 'still'\): no kernel\(\); .*"
+                                        r"kernel\(p, t, out\)"):
+        class Still(base.Trajectory):
+            kind = "still"
+            params_type = namedtuple("StillParams", [])
+
+
+def test_a_trajectory_kernel_of_the_wrong_arity_is_refused_at_registration():
+    from quadpayload.core.trajectories import base
+
+    class Late(base.Trajectory):
+        kind = "late"
+        params_type = namedtuple("LateParams", [])
+
+        def kernel(self):
+            return _control_short
+
+    with pytest.raises(PartError, match=r"Late \(trajectory 'late'\): kernel\(\) returns "
+                                        r"_control_short.*3 positional parameters"):
+        base.register(Late())
+    assert "late" not in base.kinds()

@@ -179,6 +179,9 @@ def test_a_bundle_type_claimed_twice_is_refused_at_registration():
         section = HelixLeader
         params_type = base.get("circle").params_type
 
+        def kernel(self):
+            return _helix
+
     with pytest.raises(ValueError, match="Twin: params_type CircleParams is the bundle of "
                                          "trajectory 'circle'"):
         base.register(Twin())

@@ -34,6 +34,10 @@ from quadpayload.config.leader import (
 from quadpayload.core import layout as L
 from quadpayload.core.dispatch import _INLINED
 from quadpayload.core.numerics import kernel
+from quadpayload.core.stages import PartError, check_kernel
+
+# the positional parameters of a trajectory's kernel
+KERNEL = ("p", "t", "out")
 
 
 class Trajectory:
@@ -43,6 +47,13 @@ class Trajectory:
     label: ClassVar[str] = ""
     section: ClassVar[type[LeaderSection]] = LeaderSection
     params_type: ClassVar[type] = tuple
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        if cls.kind and cls.kernel is Trajectory.kernel:  # a concrete trajectory without one
+            raise PartError(f"{cls.__module__}.{cls.__qualname__} (trajectory {cls.kind!r}): "
+                            f"no kernel(); a trajectory provides kernel() -> "
+                            f"kernel({', '.join(KERNEL)})")
 
     def params(self, section: LeaderSection):
         raise NotImplementedError
@@ -68,6 +79,8 @@ def register(trajectory: Trajectory) -> Trajectory:
     if owner is not None and owner.kind != trajectory.kind:
         raise ValueError(f"{name}: params_type {trajectory.params_type.__name__} is the bundle "
                          f"of trajectory {owner.kind!r} already")
+    check_kernel(f"{name} (trajectory {trajectory.kind!r})", "kernel", trajectory.kernel(),
+                 KERNEL, "a trajectory kernel")
     unregister(trajectory.kind)
     _TRAJECTORIES[trajectory.kind] = trajectory
     _BY_TYPE[trajectory.params_type] = trajectory
