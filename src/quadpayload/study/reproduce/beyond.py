@@ -24,6 +24,7 @@ from quadpayload.study.reproduce.summary import (
     FEASIBILITY_COLUMNS,
     NOT_SETTLED,
     fmt,
+    read_csv_rows,
     run_verdict,
     verdict_text,
     verdict_tone_of_run,
@@ -335,11 +336,7 @@ def comparison_csv_text(rows: Sequence[Mapping[str, Any]]) -> str:
 
 def read_comparison_csv(text: str) -> list[dict[str, Any]]:
     """The rows of a ``comparison.csv`` (numbers as floats, empty cells as None)."""
-    rows = []
-    for raw in csv.DictReader(io.StringIO(text)):
-        rows.append({k: (None if v == "" else v if k in TEXT_COLUMNS else float(v))
-                     for k, v in raw.items()})
-    return rows
+    return read_csv_rows(text, TEXT_COLUMNS)
 
 
 def comparison_table(rows: Sequence[Mapping[str, Any]]):

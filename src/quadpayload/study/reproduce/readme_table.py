@@ -12,8 +12,6 @@ whose markers it has.
 
 from __future__ import annotations
 
-import csv
-import io
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -23,7 +21,13 @@ from quadpayload.study.document import Table, claims_table
 from quadpayload.study.render import markdown_blocks, update_blocks_main
 from quadpayload.study.reproduce.beyond import read_comparison_csv
 from quadpayload.study.reproduce.claims import judge_stored_claims
-from quadpayload.study.reproduce.summary import fmt, tv_max, verdict_text
+from quadpayload.study.reproduce.summary import (
+    SUMMARY_TEXT_COLUMNS,
+    fmt,
+    read_csv_rows,
+    tv_max,
+    verdict_text,
+)
 from quadpayload.study.verdicts import ClaimResult
 
 BLOCK = "claims"
@@ -63,10 +67,8 @@ def runs_table(csv_text: str) -> str:
     (none for a run that does not settle), peaks, chattering, closest approach and what the
     inputs ask of the rotors."""
     rows = []
-    for r in csv.DictReader(io.StringIO(csv_text)):
-        num = {k: (float(v) if v not in ("", None) and k not in TEXT else v or None)
-               for k, v in r.items()}
-        rows.append([r["run"], verdict_text(r["verdict"], r["verdict_reason"]),
+    for num in read_csv_rows(csv_text, SUMMARY_TEXT_COLUMNS):
+        rows.append([num["run"], verdict_text(num["verdict"], num["verdict_reason"]),
                      *(fmt(num[f"steady_e{a}_m"], 3) for a in "xyz"),
                      *(fmt(num[f"rms_e{a}_m"], 3) for a in "xyz"),
                      fmt(num["peak_u1"], 1), fmt(num["steady_mean_u1"], 2),
@@ -78,11 +80,6 @@ def runs_table(csv_text: str) -> str:
               "peak u1 [N]", "mean u1 [N]", "mean |u1| [N]", "peak u4 [N m]",
               "TV u1..u3 [N/s]", "min quad-quad [m]", "rotor demand")
     return markdown_blocks([Table(header, rows)])
-
-
-# summary.csv columns that hold text
-TEXT = frozenset({"run", "group", "scenario", "overrides", "plant", "controller", "status",
-                  "status_message", "verdict", "verdict_reason", "actuators"})
 
 
 def _demand(row) -> str:

@@ -26,6 +26,10 @@ SUMMARY_COLUMNS = [
     "actuators", "negative_thrust_share", "min_thrust_n", "rotor_out_of_range_share",
     "min_rotor_demand_n", "max_rotor_demand_n",
 ]
+# the columns of text (every other one is a number or empty)
+SUMMARY_TEXT_COLUMNS = frozenset({"run", "group", "scenario", "overrides", "plant", "controller",
+                                  "status", "status_message", "verdict", "verdict_reason",
+                                  "actuators"})
 # the columns that describe a steady state: empty for a run that does not settle
 STEADY_COLUMNS = ("steady_ex_m", "steady_ey_m", "steady_ez_m",
                   *(f"steady_mean_u{k}" for k in range(1, 5)),
@@ -141,6 +145,13 @@ def tv_max(row: dict[str, Any]) -> float | None:
     vals = [row.get(f"tv_u{k}_per_s") for k in (1, 2, 3)]
     vals = [v for v in vals if v is not None]
     return max(vals) if vals else None
+
+
+def read_csv_rows(text: str, text_columns) -> list[dict[str, Any]]:
+    """The rows of a CSV table this study writes (``summary.csv``, ``comparison.csv``): the
+    ``text_columns`` as text, every other cell as a float, empty cells as None."""
+    return [{k: None if v in ("", None) else v if k in text_columns else float(v)
+             for k, v in raw.items()} for raw in csv.DictReader(io.StringIO(text))]
 
 
 def summary_csv_text(records: list[RunRecord]) -> str:
