@@ -12,7 +12,7 @@ import pandas as pd
 import pytest
 
 from quadpayload import load_scenario
-from quadpayload.study.field.outcomes import settle_time, windows
+from quadpayload.study.field.outcomes import MEASURES, settle_time, windows
 from quadpayload.study.field.plan import AXIS_NAMES, CONTROLLERS, FIELD, axes, plan_field
 from quadpayload.study.field.study import run_field_study
 from quadpayload.study.field.summary import BLOCK, leaderboard_markdown
@@ -47,7 +47,7 @@ def test_every_controller_meets_the_same_draws_in_a_cell():
 
 
 def test_run_ids_locate_and_replay_their_scenario():
-    plan = plan_field("small")
+    plan = plan_field("small", gains="default")
     assert plan.n_runs == len(plan.cells) * 10 * len(CONTROLLERS) == 1890
     assert list(dict.fromkeys(c.axis for c in plan.cells)) == list(AXIS_NAMES)
     k = 7 * plan.repetitions * len(CONTROLLERS) + 2 * len(CONTROLLERS) + 4
@@ -58,6 +58,52 @@ def test_run_ids_locate_and_replay_their_scenario():
     assert replayed.controller.kind == plan.scenario(k).controller.kind
     with pytest.raises(IndexError):
         plan.locate(plan.n_runs)
+
+
+def test_tuned_contestants_run_beside_their_hand_set_twins_on_the_same_draws():
+    from quadpayload.study.tune.gains import shipped, tuned_overrides
+
+    plan = plan_field("small", controllers=("nsmc-tilt-integral", "pid"),
+                      axes_kept=("nominal", "wind"), repetitions=2)
+    labels = [c.label for c in plan.controllers]
+    expected = [x for label in ("nsmc-tilt-integral", "pid")
+                for x in ([label, f"{label} (tuned)"] if label in shipped() else [label])]
+    assert labels == expected
+    assert plan_field("small", gains="default").n_runs == 1890
+    assert "--gains" not in plan.cli_options()
+    assert "--gains default" in plan_field("small", gains="default").cli_options()
+    lam = tuned_overrides("nsmc-tilt-integral")["controller.lambda"]
+    seeds: dict[tuple, dict] = {}
+    for k in range(plan.n_runs):
+        controller, cell, rep, over = plan.overrides(k)
+        seeds.setdefault((cell.level.name, rep), {})[controller.label] = over["sim.seed"]
+        if controller.label == "nsmc-tilt-integral (tuned)":
+            assert plan.scenario(k).controller.lambda_ == lam
+        elif controller.label == "nsmc-tilt-integral":
+            assert plan.scenario(k).controller.lambda_ == 1.0
+    assert all(len(set(by.values())) == 1 for by in seeds.values())
+    with pytest.raises(ValueError, match="--gains: 'best'; allowed: tuned, default"):
+        plan_field("small", gains="best")
+
+
+def test_the_gains_table_pairs_each_tuned_contestant_with_its_twin():
+    from quadpayload.study.field.leaderboard import gains_comparison, overall, rank
+
+    draws = range(6)
+    rows = [{"controller": c, "axis": "nominal", "condition": "field", "level": np.nan,
+             "draw": d, "status": "completed", "success": ok,
+             **{m: 0.1 if ok else 1.0 for m in MEASURES}}
+            for c, wins in (("a", {0}), ("a (tuned)", {0, 1, 2, 3}), ("b", {0, 1, 2}),
+                            ("b (tuned)", {0}), ("c", set()))
+            for d in draws for ok in [d in wins]]
+    runs = pd.DataFrame(rows)
+    gains = gains_comparison(runs, rank(overall(runs))).set_index("controller")
+    assert list(gains.index) == ["a", "b"]       # by the tuned one's rank; c has no twin
+    a, b = gains.loc["a"], gains.loc["b"]
+    assert (a["wins"], a["losses"], a["success_diff"]) == (3, 0, 0.5)
+    assert (b["wins"], b["losses"]) == (0, 2)
+    assert a["not_worse"] and not b["not_worse"]   # 1/6 < 3/6 - half of [19 %, 81 %]
+    assert (a["payload_rms_m_diff"], b["payload_rms_m_diff"]) == (-0.45, 0.0)   # medians
 
 
 def test_every_run_of_the_plan_is_a_valid_scenario():

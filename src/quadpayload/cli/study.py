@@ -43,6 +43,10 @@ def add_study(commands) -> None:
                         "registered controller kind, a plug-in's included")
     p.add_argument("--axes", type=_labels, default=None, metavar="A,B",
                    help="only these condition axes (e.g. nominal,wind)")
+    p.add_argument("--gains", choices=("tuned", "default"), default="tuned",
+                   help="tuned (default): every controller with a shipped tuned gain set runs "
+                        "twice on the same draws, with its hand-set and its tuned gains "
+                        "(docs/tuning.md); default: the hand-set gains only")
     p.add_argument("--no-report", action="store_true", help="skip report.md / report.html")
     p.set_defaults(func=cmd_study)
 
@@ -54,7 +58,7 @@ def cmd_study(args: argparse.Namespace) -> int:
 
     try:
         plan = plan_field(args.size, args.seed, controllers=args.controllers,
-                          axes_kept=args.axes)
+                          axes_kept=args.axes, gains=args.gains)
     except ValueError as exc:
         raise CliError(str(exc)) from None
     if args.show_run is not None:
@@ -78,12 +82,10 @@ def cmd_study(args: argparse.Namespace) -> int:
           f"{outcome.chunks_run} chunks run, {outcome.chunks_skipped} already done, "
           f"{outcome.wall_time_s:.1f} s")
     if "overall" in outcome.files:
-        import pandas as pd
-
-        from quadpayload.study.field.summary import leaderboard_text
+        from quadpayload.study.field.summary import leaderboard_text, read_tables
 
         print()
-        print(leaderboard_text(pd.read_csv(outcome.files["overall"])))
+        print(leaderboard_text(*read_tables(outcome.files["overall"].parent)))
         print()
     for path in outcome.files.values():
         print(f"written    {path}")

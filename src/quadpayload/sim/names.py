@@ -70,3 +70,12 @@ MEASURES: dict[str, Measure] = {
              "never)",
         "settling time [s]", "time [s]"),
 }
+
+# the label of a field-study contestant with its shipped tuned gains: "<label> (tuned)"
+# beside "<label>", the same contestant with its hand-set defaults (docs/tuning.md)
+TUNED_SUFFIX = " (tuned)"
+
+
+def untuned(label: str) -> str:
+    """The label of the contestant a tuned one was tuned from (``label`` itself otherwise)."""
+    return label.removesuffix(TUNED_SUFFIX)

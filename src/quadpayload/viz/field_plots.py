@@ -24,7 +24,7 @@ from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from quadpayload.sim.names import AXES, MEASURES
+from quadpayload.sim.names import AXES, MEASURES, untuned
 from quadpayload.viz.presentation import controller_look
 from quadpayload.viz.style import (
     EXTRA_COLORS,
@@ -102,16 +102,20 @@ def numeric_axes(runs: pd.DataFrame) -> list[str]:
 def controller_styles(labels: Sequence[str]) -> dict[str, dict]:
     """Colour, marker and line style per controller label: the look's colour where the label
     names a controller kind ("smc-unknown" is smc_unknown), else a palette colour no other
-    label of the figure has."""
+    label of the figure has; a tuned contestant ("nsmc (tuned)") shares its hand-set twin's
+    colour and has a marker and line style of its own."""
     colors: dict[str, str] = {}
-    for label in labels:
-        c = controller_look(label.replace("-", "_")).color
+    own = [label for label in labels if untuned(label) not in labels or untuned(label) == label]
+    for label in own:
+        c = controller_look(untuned(label).replace("-", "_")).color
         if c is not None and c not in colors.values():
             colors[label] = c
     spare = [c for c in FALLBACK_COLORS if c not in colors.values()]
-    for label in labels:
+    for label in own:
         if label not in colors:
             colors[label] = spare.pop(0) if spare else "#999999"
+    for label in labels:
+        colors.setdefault(label, colors.get(untuned(label), "#999999"))
     return {label: {"color": colors[label], "marker": MARKERS[i % len(MARKERS)],
                     "ls": QUAD_STYLES[i % len(QUAD_STYLES)]} for i, label in enumerate(labels)}
 

@@ -1,7 +1,8 @@
 """The files of a finished field study: ``runs.parquet``, ``leaderboard.csv`` (per controller
 and cell, ranked within each cell), ``overall.csv`` (every cell pooled, ranked), ``worst.csv``
 (each controller's worst run, replayable), ``figures/`` and the report (``report.md``,
-``report.html``); each written atomically."""
+``report.html``), and ``gains.csv`` (tuned against hand-set gains, paired) where contestants
+ran with both; each written atomically."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ from pathlib import Path
 import pandas as pd
 
 from quadpayload.sim.store import atomic_write, atomic_write_text
-from quadpayload.study.field.leaderboard import leaderboard, overall, rank
+from quadpayload.study.field.leaderboard import gains_comparison, leaderboard, overall, rank
 from quadpayload.study.field.plan import FieldPlan
 from quadpayload.sweep.store import STATUS_COMPLETED
 
@@ -30,10 +31,15 @@ def worst_runs(runs: pd.DataFrame) -> pd.DataFrame:
 
 
 def tables(runs: pd.DataFrame, reference: str | None) -> dict[str, pd.DataFrame]:
-    """The ranked leaderboard per cell, the ranked overall table and the worst runs."""
-    return {"leaderboard": rank(leaderboard(runs, reference)),
-            "overall": rank(overall(runs, reference)),
+    """The ranked leaderboard per cell, the ranked overall table, the worst runs and, where
+    contestants ran with tuned and hand-set gains, the comparison of the two (``gains``)."""
+    ranked = rank(overall(runs, reference))
+    made = {"leaderboard": rank(leaderboard(runs, reference)), "overall": ranked,
             "worst": worst_runs(runs)}
+    gains = gains_comparison(runs, ranked)
+    if len(gains):
+        made["gains"] = gains
+    return made
 
 
 def write_field_files(out: Path, runs: pd.DataFrame, plan: FieldPlan,

@@ -39,6 +39,7 @@ import numpy as np
 import pandas as pd
 from scipy.stats import binomtest
 
+from quadpayload.sim.names import TUNED_SUFFIX, untuned
 from quadpayload.study.field.intervals import RESAMPLES, median_interval, wilson_interval
 from quadpayload.study.field.outcomes import MEASURES as OUTCOME_MEASURES
 
@@ -251,3 +252,46 @@ def rank(table: pd.DataFrame, within: Sequence[str] | None = None) -> pd.DataFra
     if not ranked:
         return table.assign(rank=pd.Series(dtype=int), tier=pd.Series(dtype=int))
     return pd.concat(ranked).reset_index(drop=True)
+
+
+def gains_comparison(runs: pd.DataFrame, overall: pd.DataFrame) -> pd.DataFrame:
+    """Per contestant that ran with both gain sets (``X`` and ``X (tuned)``, plan.with_gains),
+    in the order of the tuned one's rank in the ranked ``overall`` table: each one's successes
+    with its Wilson interval, the paired success difference tuned − default over every cell
+    (``success_diff``, ``wins``, ``losses``, ``mcnemar_p``), the paired median difference of
+    the payload RMS with its interval, and ``not_worse``: the tuned success rate is at least
+    the default's minus the half-width of the default's Wilson interval. Empty when no
+    contestant ran with both."""
+    ranked = overall.set_index("controller")
+    rows = []
+    for tuned in ranked.index:
+        default = untuned(tuned)
+        if not tuned.endswith(TUNED_SUFFIX) or default not in ranked.index:
+            continue
+        pair = runs[runs["controller"].isin([default, tuned])]
+        success = paired_differences(pair, default, SUCCESS, by=()).iloc[0]
+        rms = paired_differences(pair, default, "payload_rms_m", by=()).iloc[0]
+        t, d = ranked.loc[tuned], ranked.loc[default]
+        row = {"controller": default, "tuned_rank": int(t["rank"]),
+               "default_rank": int(d["rank"])}
+        for name, r in (("tuned", t), ("default", d)):
+            row.update({f"{name}_successes": int(r["successes"]), f"{name}_runs": int(r["runs"]),
+                        f"{name}_rate": r["success_rate"], f"{name}_low": r["success_low"],
+                        f"{name}_high": r["success_high"],
+                        f"{name}_payload_rms_m_median": r["payload_rms_m_median"]})
+        row.update(pairs=int(success["pairs"]), success_diff=success["rate_diff"],
+                   wins=int(success["wins"]), losses=int(success["losses"]),
+                   mcnemar_p=success["mcnemar_p"], payload_rms_m_diff=rms["median"],
+                   payload_rms_m_diff_low=rms["low"], payload_rms_m_diff_high=rms["high"],
+                   not_worse=bool(t["success_rate"] >= d["success_rate"]
+                                  - (d["success_high"] - d["success_low"]) / 2))
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def headline(overall: pd.DataFrame) -> pd.DataFrame:
+    """The ranked ``overall`` table with one row per contestant: its tuned row where it ran
+    with both gain sets, else its only row; ranked again among themselves."""
+    labels = set(overall["controller"])
+    keep = [c + TUNED_SUFFIX not in labels for c in overall["controller"]]
+    return rank(overall[keep].drop(columns=["rank", "tier"]), within=())

@@ -11,6 +11,10 @@ every controller of a cell meets the same draws (a paired comparison). The field
 disjoint whatever the seeds. Run id
 ``k = (c * repetitions + r) * n_controllers + controller``; :meth:`FieldPlan.scenario` rebuilds
 run k alone (``quadpayload study field --show-run K``). docs/field-study.md.
+
+With ``gains="tuned"`` every contestant that has a shipped tuned gain set
+(``study/tune/gains/<label>.yaml``, made by ``quadpayload tune`` with one budget for all) runs
+twice on the same draws: as ``<label>`` with its hand-set gains and as ``<label> (tuned)``.
 """
 
 from __future__ import annotations
@@ -25,8 +29,9 @@ import numpy as np
 from quadpayload.config.scenario import load_scenario, scenario_yaml
 from quadpayload.config.schema import Scenario
 from quadpayload.core.stages import kinds
-from quadpayload.sim.names import AXES
+from quadpayload.sim.names import AXES, TUNED_SUFFIX
 from quadpayload.study.field.sizes import SIZES
+from quadpayload.study.tune.gains import shipped, tuned_base, tuned_overrides
 
 # the field conditions every run starts from (docs/model.md): the cable plant, the 1 kg frame,
 # rotors with limits and lag, mocap sensing, moderate Dryden turbulence over a 2 m/s mean wind,
@@ -72,6 +77,7 @@ CONTROLLERS = (
                     "cascaded PID, 5 s smooth start"),
 )
 REFERENCE = "nsmc"          # the paired differences are against the paper's NSMC
+GAINS = ("tuned", "default")
 # the first element of the spawn key of the tuning's training draws (study/tune): the
 # study's own draws have none, so the two sets of draws share no seed sequence
 TRAINING_STREAM = (0x7E57,)
@@ -84,6 +90,34 @@ def registered_contestant(kind: str) -> StudyController:
     return StudyController(kind, FIELD, {"controller.kind": kind, **SMOOTH},
                            f"the registered controller {kind!r} with its defaults, 5 s smooth "
                            f"start")
+
+
+def tuned_contestant(contestant: StudyController) -> StudyController | None:
+    """``contestant`` with its shipped tuned gains (None: no gain set is shipped for it). The
+    gain set holds the contestant's whole configuration on its base, its tuned keys included."""
+    if contestant.label not in shipped():
+        return None
+    base = tuned_base(contestant.label)
+    if base != contestant.base:
+        raise ValueError(f"the tuned gains of {contestant.label!r} extend {base!r}, but the "
+                         f"contestant starts from {contestant.base!r}")
+    return StudyController(f"{contestant.label}{TUNED_SUFFIX}", contestant.base,
+                           tuned_overrides(contestant.label),
+                           f"{contestant.description}; gains tuned by quadpayload tune")
+
+
+def with_gains(picked: tuple[StudyController, ...], gains: str) -> tuple[StudyController, ...]:
+    """The contestants of a study with ``gains`` (:data:`GAINS`): the hand-set ones, and with
+    "tuned" after each the same with its tuned gains where a set is shipped."""
+    if gains not in GAINS:
+        raise ValueError(f"--gains: {gains!r}; allowed: {', '.join(GAINS)}")
+    if gains == "default":
+        return picked
+    out: list[StudyController] = []
+    for contestant in picked:
+        tuned = tuned_contestant(contestant)
+        out += [contestant] if tuned is None else [contestant, tuned]
+    return tuple(out)
 
 
 @dataclass(frozen=True)
@@ -173,6 +207,7 @@ class FieldPlan:
     repetitions: int
     t_final: float
     stream: tuple[int, ...] = ()   # prefix of every draw's spawn key (module docstring)
+    gains: str = "default"         # :data:`GAINS`: which gain sets the contestants carry
 
     kind = "study"
 
@@ -198,9 +233,12 @@ class FieldPlan:
     def cli_options(self) -> str:
         """The ``quadpayload study field`` options that give this plan (and its run ids)."""
         options = [f"--size {self.size}", f"--seed {self.seed}"]
-        labels = [c.label for c in self.controllers]
+        labels = list(dict.fromkeys(c.label.removesuffix(TUNED_SUFFIX)
+                                    for c in self.controllers))
         if labels != [c.label for c in CONTROLLERS]:
             options.append(f"--controllers {','.join(labels)}")
+        if self.gains != "tuned":
+            options.append(f"--gains {self.gains}")
         axes_run = list(dict.fromkeys(c.axis for c in self.cells))
         if axes_run != list(AXIS_NAMES):
             options.append(f"--axes {','.join(axes_run)}")
@@ -258,11 +296,12 @@ class FieldPlan:
 def plan_field(size: str = "small", seed: int = 1, *,
                controllers: tuple[str, ...] | None = None,
                axes_kept: tuple[str, ...] | None = None, repetitions: int | None = None,
-               t_final: float | None = None) -> FieldPlan:
+               t_final: float | None = None, gains: str = "tuned") -> FieldPlan:
     """The plan of a field study of ``size`` (:data:`SIZES`). ``controllers`` picks labels of
     :data:`CONTROLLERS` or registered controller kinds (:func:`registered_contestant`; default:
     every one of :data:`CONTROLLERS`), ``axes_kept`` condition axes (default: every
-    one); ``repetitions`` and ``t_final`` replace the size's."""
+    one); ``repetitions`` and ``t_final`` replace the size's; ``gains`` (:data:`GAINS`) adds
+    the tuned contestants (:func:`with_gains`)."""
     spec = SIZES[size]
     known = {c.label: c for c in CONTROLLERS}
     registered = [k for k in kinds("controller") if k not in known]
@@ -273,6 +312,7 @@ def plan_field(size: str = "small", seed: int = 1, *,
                          f"({', '.join(registered) or 'none besides'})")
     picked = (tuple(known[c] if c in known else registered_contestant(c) for c in controllers)
               if controllers else CONTROLLERS)
+    picked = with_gains(picked, gains)
     t_final = float(t_final or spec.t_final)
     levels = axes(t_final, load_scenario(FIELD))
     unknown = [a for a in axes_kept or () if a not in levels]
@@ -281,4 +321,5 @@ def plan_field(size: str = "small", seed: int = 1, *,
     cells = tuple(Cell(axis, level) for axis, group in levels.items()
                   if axes_kept is None or axis in axes_kept for level in group)
     return FieldPlan(size=size, seed=seed, controllers=picked, cells=cells,
-                     repetitions=int(repetitions or spec.repetitions), t_final=t_final)
+                     repetitions=int(repetitions or spec.repetitions), t_final=t_final,
+                     gains=gains)

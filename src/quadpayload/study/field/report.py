@@ -120,6 +120,56 @@ def findings(plan: FieldPlan, runs: pd.DataFrame, board: pd.DataFrame,
     return out
 
 
+def _gains_section(gains: pd.DataFrame) -> Section:
+    """Tuned against hand-set gains, per contestant, paired over every cell."""
+    from quadpayload.study.tune.gains import provenance
+
+    rows, tones = [], []
+    for _, g in gains.iterrows():
+        tuned = (f"{g['tuned_successes']}/{g['tuned_runs']} [{g['tuned_low']:.0%}, "
+                 f"{g['tuned_high']:.0%}]")
+        hand = (f"{g['default_successes']}/{g['default_runs']} [{g['default_low']:.0%}, "
+                f"{g['default_high']:.0%}]")
+        diff = (f"{g['success_diff']:+.0%} ({g['wins']} won, {g['losses']} lost, McNemar "
+                f"p = {g['mcnemar_p']:.2g})")
+        rms = ("–" if not math.isfinite(g["payload_rms_m_diff"]) else
+               f"{significant(g['payload_rms_m_diff'])} "
+               f"[{significant(g['payload_rms_m_diff_low'])}, "
+               f"{significant(g['payload_rms_m_diff_high'])}]")
+        budget = provenance(g["controller"]).get("budget", "–")
+        rows.append((g["controller"], f"{g['tuned_rank']} / {g['default_rank']}", tuned, hand,
+                     diff, rms, "yes" if g["not_worse"] else "no", budget))
+        tones.append(("", "", "", "", GOOD if g["success_diff"] > 0 else
+                      (BAD if g["success_diff"] < 0 else ""), "", "" if g["not_worse"] else BAD,
+                      ""))
+    return Section("Tuned and hand-set gains", [Paragraph(
+        "Each contestant with a shipped tuned gain set (`quadpayload tune`, the same budget for "
+        "every one; docs/tuning.md) ran twice on the same draws: with its hand-set gains and "
+        "as `<label> (tuned)`. The tune scored its trials on training draws that share no "
+        "seed with this study's. Paired over every cell: the difference of the success rates "
+        "with the draws won and lost, and the median paired difference of the payload RMS "
+        "error (tuned − hand-set, 95 % bootstrap interval). \"Not worse\": the tuned success "
+        "rate is at least the hand-set one minus the half-width of its Wilson interval."),
+        Table(("controller", "rank tuned / hand-set", "tuned success", "hand-set success",
+               "tuned − hand-set success", "payload RMS tuned − hand-set [m]", "not worse",
+               "tuning budget"), rows, tones)])
+
+
+def gains_findings(gains: pd.DataFrame) -> list[str]:
+    """What tuning changed, with its numbers."""
+    better = gains[gains["success_diff"] > 0]
+    worse = gains[~gains["not_worse"]]
+    out = [f"Tuning raises the success rate of {len(better)} of {len(gains)} contestants "
+           f"(paired over every cell): "
+           + ("; ".join(f"{g['controller']} {g['default_rate']:.0%} → {g['tuned_rate']:.0%}"
+                        for _, g in better.iterrows()) or "none") + "."]
+    if len(worse):
+        out.append("Tuned gains do worse than the hand-set ones beyond the interval for: "
+                   + "; ".join(f"{g['controller']} {g['default_rate']:.0%} → "
+                               f"{g['tuned_rate']:.0%}" for _, g in worse.iterrows()) + ".")
+    return out
+
+
 def _success_cell(row) -> str:
     """k/n, and how many of the n diverged or were invalid."""
     failed = int(row["runs"] - row["completed"])
@@ -164,6 +214,9 @@ def build_field_report(plan: FieldPlan, runs: pd.DataFrame, tables: dict[str, pd
     reference = reference_of(plan)
     board, overall = tables["leaderboard"], tables["overall"]
     claims = findings(plan, runs, board, overall, reference)
+    gains = tables.get("gains")
+    if gains is not None:
+        claims += gains_findings(gains)
     sections = [
         _setup(plan, runs),
         Section("Findings", [Table(("finding",), [(c,) for c in claims])]),
@@ -171,6 +224,7 @@ def build_field_report(plan: FieldPlan, runs: pd.DataFrame, tables: dict[str, pd
             "Every cell pooled; ranked by success rate, then by median payload RMS error; a "
             "tier groups the controllers whose success intervals do not separate. Medians over "
             "the completed runs with their 95 % intervals."), _overall_table(overall)]),
+        *([_gains_section(gains)] if gains is not None else []),
         Section("By condition", [], [_axis_section(a, board)
                                      for a in dict.fromkeys(board["axis"])]),
         _worst(plan, tables["worst"]),

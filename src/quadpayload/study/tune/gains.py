@@ -29,8 +29,29 @@ def flat(mapping: dict[str, Any], prefix: str = "") -> dict[str, Any]:
     return out
 
 
+def _gain_set(label: str) -> dict[str, Any]:
+    return yaml.safe_load(shipped()[label].read_text())
+
+
 def tuned_overrides(label: str) -> dict[str, Any]:
     """The overrides of contestant ``label``'s shipped gain set, on its base (``KeyError``:
     none shipped)."""
-    data = yaml.safe_load(shipped()[label].read_text())
-    return flat({k: v for k, v in data.items() if k not in NOT_OVERRIDES})
+    return flat({k: v for k, v in _gain_set(label).items() if k not in NOT_OVERRIDES})
+
+
+def provenance(label: str) -> dict[str, str]:
+    """The comment lines of contestant ``label``'s shipped gain set as {what: text}: the
+    ``budget``, the command that ``made by`` it, its ``held-out`` result (files.write_best)."""
+    out = {}
+    for line in shipped()[label].read_text().splitlines():
+        if not line.startswith("#"):
+            break
+        what, _, text = line.lstrip("# ").partition(": ")
+        if text:
+            out[what] = text
+    return out
+
+
+def tuned_base(label: str) -> str:
+    """The scenario contestant ``label``'s shipped gain set extends."""
+    return _gain_set(label)["extends"]

@@ -148,12 +148,12 @@ def make_setup(name: str, trials: int, *, scenario: str | None = None,
     contestant = contestant_of(name, scenario)
     space, defaults = active_space(contestant, keys)
     training = plan_field("small", seed, controllers=None, axes_kept=axes,
-                          repetitions=repetitions, t_final=t_final)
+                          repetitions=repetitions, t_final=t_final, gains="default")
     training = replace(training, controllers=(contestant,), stream=TRAINING_STREAM)
     test = None
     if held_out:
         test = plan_field("small", held_out_seed, axes_kept=axes, repetitions=held_out,
-                          t_final=t_final)
+                          t_final=t_final, gains="default")
         test = replace(test, controllers=(contestant,))
     return TuneSetup(contestant=contestant, space=space, defaults=defaults, training=training,
                      held_out=test, trials=trials, sampler=sampler, seed=seed, batch=batch)
