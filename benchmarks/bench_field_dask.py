@@ -59,7 +59,7 @@ def main() -> None:
     dask.config.set({"distributed.worker.profile.enabled": False})
 
     axes = None if args.axes == "all" else tuple(args.axes.split(","))
-    plan = plan_field("small", axes_kept=axes)
+    plan = plan_field("small", axes_kept=axes, gains="default")
     print(f"{plan.n_runs} runs of {plan.t_final:g} s ({args.axes}), chunks of {args.chunk_size}")
     with tempfile.TemporaryDirectory() as tmp:
         reference, local_s = leaderboard_csv(plan, Path(tmp) / "local", workers=1,

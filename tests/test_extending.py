@@ -57,9 +57,29 @@ def test_hovers_with_the_payload(hover_run):
     assert err[:, :2].max() < 0.5
     payload_err = ds["payload_position"].values[-1] - ds["payload_position_d"].values[-1]
     assert np.abs(payload_err).max() < 0.3
-    # its declared diagnostic is logged, with its dimension
-    assert ds["tilt_command"].dims == ("time", "quad", "tilt")
-    assert np.abs(ds["tilt_command"].values).max() <= 0.5
+    # its bundle is filled by its field names from its section and the scenario
+    p = stages.get("controller", "pd_hover").params(r.scenario, {})
+    assert (p.kp, p.quadrotor_mass, p.formation_n) == (2.0, r.scenario.quadrotor.mass,
+                                                        r.scenario.formation.n)
+
+
+def test_the_example_keeps_the_issue_bound_of_50_lines():
+    assert len(EXAMPLE.read_text().splitlines()) <= 50
+
+
+def test_a_bundle_field_that_names_nothing_is_refused_naming_the_part(pd_hover):
+    from collections import namedtuple
+    from typing import Literal
+
+    class BadConfig(pd_hover.PDHoverConfig):
+        kind: Literal["pd_bad"] = "pd_bad"
+
+    class Bad(pd_hover.PDHover):
+        kind, section = "pd_bad", BadConfig
+        params_type = namedtuple("BadParams", "kp quadrotor_wingspan")
+
+    with pytest.raises(stages.PartError, match="'quadrotor_wingspan' is neither a key"):
+        Bad().params(qp.load_scenario("cable-smc-known", HOVER), {})
 
 
 def test_batch_equals_simulate(pd_hover, hover_run):

@@ -85,9 +85,9 @@ def test_its_integrator_is_disk_cached_and_an_edit_recompiles_it(installed):
     assert second[1] >= 1 and second[2] == first[2]   # loaded from the cache, same numbers
     module = installed / "site" / "pd_hover.py"
     text = module.read_text()
-    assert "ax = ref[i, L.R_ACC] + p.kp * " in text
-    module.write_text(text.replace("ax = ref[i, L.R_ACC] + p.kp * ",
-                                   "ax = ref[i, L.R_ACC] + 4.0 * p.kp * "))
+    edit = "r[L.R_ACC + k] + p.kp * "   # in the helper the control kernel calls
+    assert edit in text
+    module.write_text(text.replace(edit, "r[L.R_ACC + k] + 4.0 * p.kp * "))
     edited = _probe(installed)
     assert edited[2] != first[2]   # a stale integrator would repeat the old numbers
 

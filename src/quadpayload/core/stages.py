@@ -15,7 +15,8 @@ registers an instance with :func:`register`. A part declares, once, in its class
 - ``params_type`` and ``params(scenario, context)``: its parameter bundle, a ``namedtuple``
   whose *class is the part's own*: numba types a named tuple by its class, so every combination
   of parts is a distinct signature of the engine's integrator, compiled (and cached on disk)
-  once,
+  once; by default filled by the bundle's field names (:func:`params_by_name`: a key of the
+  part's section, or ``<section>_<key>`` of another),
 - ``work(scenario, context)``: its scratch arrays, allocated once per run (a ``namedtuple`` too),
 - ``n_states(scenario)`` and ``initial_states(...)``: its own states in the closed-loop state
   vector (plant, controller and actuators parts; see below),
@@ -24,7 +25,9 @@ registers an instance with :func:`register`. A part declares, once, in its class
 - ``diagnostics``: the per-quad quantities it logs (:class:`Diagnostic`: name, width, units),
 - its compiled functions (``kernel(forceinline=True)``: compiled and cached on their own,
   inlined by LLVM), returned by the ``*_kernel`` methods that its stage declares in
-  ``kernels`` (method name -> the kernel's positional parameters),
+  ``kernels`` (method name -> the kernel's positional parameters), or assigned to those names
+  themselves where the kernel does not depend on the other parts (``control_kernel =
+  _control``),
 - its capabilities, the class attributes and methods of its stage that other parts query
   instead of its name (``Plant.has_payload``, ``Actuators.force_limit``, ``Part.faults``, ...).
 
@@ -66,8 +69,10 @@ from quadpayload.config.registry import STAGES
 from quadpayload.core.numerics import kernel
 from quadpayload.core.plugins import from_plugin
 
+# kernel: the decorator of a part's compiled functions, here so that a part imports one module
 __all__ = ["STAGES", "Actuators", "Controller", "Diagnostic", "Environment", "Part", "PartError",
-           "Plant", "Reference", "Sensors", "get", "kinds", "part_of", "register", "unregister"]
+           "Plant", "Reference", "Sensors", "get", "kernel", "kinds", "part_of", "register",
+           "unregister"]
 
 
 class PartError(TypeError):
@@ -127,7 +132,9 @@ class Part:
             _check_declaration(cls)
 
     def params(self, scenario, context: dict[str, Any]):
-        raise NotImplementedError
+        """The parameter bundle: by default ``params_type`` filled by its field names
+        (:func:`params_by_name`); a part whose bundle holds derived values overrides it."""
+        return params_by_name(self, scenario)
 
     def work(self, scenario, context: dict[str, Any]):
         return ()
@@ -170,6 +177,29 @@ class Part:
             return self.cacheable
         module = type(self).__module__
         return module.startswith("quadpayload.") or from_plugin(module)
+
+
+def params_by_name(part: Part, scenario):
+    """``part.params_type`` with each field read from ``scenario`` by its name: a key of the
+    part's own section (``kp``: ``scenario.controller.kp`` for a controller), else
+    ``<section>_<key>`` of another section (``quadrotor_mass``: ``scenario.quadrotor.mass``,
+    ``formation_n``: ``scenario.formation.n``). :class:`PartError` names a field that is
+    neither."""
+    own = getattr(scenario, part.stage, None)
+    values = []
+    for name in part.params_type._fields:
+        if own is not None and name in type(own).model_fields:
+            values.append(getattr(own, name))
+            continue
+        section, _, key = name.partition("_")
+        other = getattr(scenario, section, None) if key else None
+        if other is None or key not in type(other).model_fields:
+            raise PartError(f"{_name(type(part))}: its params field {name!r} is neither a key "
+                            f"of its {part.stage} section nor <section>_<key> of the scenario "
+                            f"(e.g. quadrotor_mass); name it so, or give the part a params() "
+                            f"of its own")
+        values.append(getattr(other, key))
+    return part.params_type(*values)
 
 
 def _required(method):
@@ -391,6 +421,10 @@ def _check_declaration(cls) -> None:
     if cls.diagnostics and "diagnostics_kernel" not in cls.kernels:
         raise PartError(f"{name}: declares diagnostics, but {cls.stage} parts log none")
     for method in cls.kernels:
+        given = cls.__dict__.get(method)
+        if given is not None and hasattr(given, "py_func"):
+            # the kernel itself in place of a method: the part's kernel for every other part
+            setattr(cls, method, lambda self, *args, _kernel=given: _kernel)
         if getattr(cls, method) is not getattr(stage_cls, method):
             continue  # the part's own
         if method == "diagnostics_kernel" and cls.diagnostics:
