@@ -222,3 +222,19 @@ def test_a_shipped_gain_set_loads_records_its_budget_and_stays_in_its_space():
         assert scenario.controller == load_scenario(contestant.base, overrides).controller
         for t in space:
             assert t.contains(t.current(scenario.controller)), (label, t.key)
+
+
+def test_every_study_controller_ships_gains_tuned_with_one_budget():
+    """The field study's tuned contestants are comparable: one shipped set per contestant,
+    each made by the same command but for its label (trials, training draws, run length,
+    sampler, seed), so with the same budget."""
+    from quadpayload.study.tune.gains import provenance, shipped
+
+    files = shipped()
+    assert sorted(files) == sorted(c.label for c in CONTROLLERS)
+    budgets = {label: provenance(label)["budget"] for label in files}
+    commands = {label: provenance(label)["made by"].replace(f"tune {label} ", "tune LABEL ")
+                for label in files}
+    assert len(set(budgets.values())) == 1, budgets
+    assert len(set(commands.values())) == 1, commands
+    assert "--trials 40 " in next(iter(commands.values()))
