@@ -125,26 +125,28 @@ def test_the_settling_time_is_where_the_error_stays_within_the_bound():
 # --- end to end ---------------------------------------------------------------------------------
 
 def test_a_study_killed_and_resumed_gives_the_same_leaderboard(tmp_path):
-    plan = plan_field("small", **TINY)
-    whole = run_field_study(plan, tmp_path / "whole", chunk_size=2, progress=False)
-    assert whole.complete and len(whole.runs) == plan.n_runs == 8
-    for name in ("runs.parquet", "leaderboard.csv", "overall.csv", "worst.csv", "report.md",
-                 "report.html", "figures/field-success.png"):
+    plan = plan_field("small", **TINY)   # with the tuned gains: each contestant twice
+    whole = run_field_study(plan, tmp_path / "whole", chunk_size=4, progress=False)
+    assert whole.complete and len(whole.runs) == plan.n_runs == 16
+    for name in ("runs.parquet", "leaderboard.csv", "overall.csv", "worst.csv", "gains.csv",
+                 "report.md", "report.html", "figures/field-success.png"):
         assert (tmp_path / "whole" / name).stat().st_size > 0, name
-    first = run_field_study(plan, tmp_path / "resumed", chunk_size=2, max_chunks=1,
+    first = run_field_study(plan, tmp_path / "resumed", chunk_size=4, max_chunks=1,
                             progress=False)
     assert not first.complete and not (tmp_path / "resumed" / "leaderboard.csv").exists()
-    again = run_field_study(plan, tmp_path / "resumed", chunk_size=2, progress=False)
+    again = run_field_study(plan, tmp_path / "resumed", chunk_size=4, progress=False)
     assert again.complete and again.chunks_skipped == 1
     for name in ("leaderboard.csv", "overall.csv"):
         assert ((tmp_path / "resumed" / name).read_text()
                 == (tmp_path / "whole" / name).read_text())
     runs = pd.read_parquet(tmp_path / "whole" / "runs.parquet")
-    assert set(runs["controller"]) == {"smc-unknown", "smc-unknown-st"}
+    assert set(runs["controller"]) == {"smc-unknown", "smc-unknown-st", "smc-unknown (tuned)",
+                                       "smc-unknown-st (tuned)"}
     assert runs.groupby(["axis", "condition", "draw"])["seed"].nunique().eq(1).all()
     report = (tmp_path / "whole" / "report.md").read_text()
     assert ("--controllers smc-unknown,smc-unknown-st --axes nominal,rotor_fault --show-run"
             in report)
+    assert "## Tuned and hand-set gains" in report
 
 
 @pytest.mark.slow   # starts a Dask LocalCluster of two worker processes
@@ -192,9 +194,22 @@ def test_a_killed_study_command_resumes_to_the_same_leaderboard(tmp_path):
 def test_the_small_study_gives_the_stored_leaderboard(tmp_path):
     outcome = run_field_study(plan_field("small"), tmp_path / "small", progress=False,
                               report=False)
-    stored = pd.read_csv(DATA / "field-small-overall.csv")
-    fresh = pd.read_csv(outcome.files["overall"])
-    pd.testing.assert_frame_equal(fresh, stored, rtol=1e-6)
+    for name in ("overall", "gains"):
+        stored = pd.read_csv(DATA / f"field-small-{name}.csv")
+        fresh = pd.read_csv(outcome.files[name])
+        pd.testing.assert_frame_equal(fresh, stored, rtol=1e-6)
+
+
+def test_tuned_gains_are_not_worse_on_the_study_s_held_out_draws():
+    """Issue 22: on the small study's draws, which no tune scored, every contestant's tuned
+    success rate is at least its hand-set one minus the half-width of that one's Wilson
+    interval (the stored study, regenerated with the shipped gains)."""
+    gains = pd.read_csv(DATA / "field-small-gains.csv")
+    assert sorted(gains["controller"]) == sorted(c.label for c in CONTROLLERS)
+    half = (gains["default_high"] - gains["default_low"]) / 2
+    assert (gains["tuned_rate"] >= gains["default_rate"] - half).all()
+    assert gains["not_worse"].all()
+    assert (gains["pairs"] == 210).all()
 
 
 # --- the command line ---------------------------------------------------------------------------
@@ -226,7 +241,9 @@ def test_the_readme_leaderboard_is_the_stored_small_study():
     block = re.search(re.escape(start) + r"\n(.*?)" + re.escape(end), text, re.S)
     assert block is not None, "README lacks the field block"
     overall = pd.read_csv(DATA / "field-small-overall.csv")
-    assert block.group(1).strip() == leaderboard_markdown(overall).strip()
+    gains = pd.read_csv(DATA / "field-small-gains.csv")
+    assert block.group(1).strip() == leaderboard_markdown(overall, gains).strip()
+    assert "| tuned success |" in block.group(1)
     assert "quadpayload study field --size small --out" in text
 
 
@@ -236,11 +253,12 @@ def test_the_readme_block_generator_rewrites_and_checks(tmp_path, capsys):
     study = tmp_path / "study"
     study.mkdir()
     (study / "overall.csv").write_text((DATA / "field-small-overall.csv").read_text())
+    (study / "gains.csv").write_text((DATA / "field-small-gains.csv").read_text())
     readme = tmp_path / "README.md"
     readme.write_text("# x\n<!-- field:start -->\nstale\n<!-- field:end -->\nrest\n")
     assert main([str(study), "--readme", str(readme), "--check"]) == 1
     assert "out of date" in capsys.readouterr().err
     assert main([str(study), "--readme", str(readme)]) == 0
-    assert "| 1 | geometric |" in readme.read_text() and "stale" not in readme.read_text()
+    assert "| 1 | pid |" in readme.read_text() and "stale" not in readme.read_text()
     assert main([str(study), "--readme", str(readme), "--check"]) == 0
     assert main([str(tmp_path / "absent"), "--readme", str(readme)]) == 2
