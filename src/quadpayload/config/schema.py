@@ -129,6 +129,9 @@ class SimConfig(Section):
     control: Literal["continuous", "sampled"] = Field(
         "continuous", description="controller in every stage, or zero-order hold at control_rate")
     control_rate: PositiveFloat = quantity(1000.0, "Hz", "sampled control only")
+    control_delay: NonNegFloat = quantity(
+        0.0, "s", "transport delay from measurement to applied input, a whole number of "
+                  "control periods (sampled control only; docs/conventions.md)")
     log_interval: PositiveFloat = quantity(0.01, "s", "logging step, a multiple of dt")
     seed: Integer = Field(0, ge=0, description="seeds the network's hidden weights H")
     max_step: PositiveFloat = quantity(0.01, "s", "RK45 step bound")
@@ -157,6 +160,14 @@ class SimConfig(Section):
             if self.integrator == "rk45":
                 raise ValueError("sim.integrator: rk45 needs sim.control = continuous "
                                  "(a held input is a fixed-step notion)")
+            periods = self.control_delay * self.control_rate
+            if abs(periods - round(periods)) > 1e-6 * max(1.0, periods):
+                raise ValueError(
+                    f"sim.control_delay ({self.control_delay:g} s) must be a whole number of "
+                    f"control periods 1/sim.control_rate ({1.0 / self.control_rate:g} s)")
+        elif self.control_delay > 0.0:
+            raise ValueError(f"sim.control_delay ({self.control_delay:g} s) needs sim.control = "
+                             f"sampled; under continuous control it must be 0")
         return self
 
     @property
@@ -172,6 +183,13 @@ class SimConfig(Section):
         if self.control == "continuous":
             return 0
         return int(round(1.0 / self.control_rate / self.dt))
+
+    @property
+    def delay_samples(self) -> int:
+        """The control delay in control periods (0 under continuous control)."""
+        if self.control == "continuous":
+            return 0
+        return int(round(self.control_delay * self.control_rate))
 
 
 class InitialState(Section):

@@ -32,14 +32,16 @@ Loop = namedtuple("Loop", STAGES)
 # ref: (N + 1, NREF) reference rows (stages.Reference: the quads', then the payload's); u:
 # inputs of a continuous evaluation; u_held, rate_held: the held inputs and controller-state
 # rates of sampled control; u_scratch, rate_scratch: an evaluation whose outputs are not
-# applied (logging between samples); stages, ytmp: RK4 stages
+# applied (logging between samples, or the fresh input of a delayed sample); u_ring: the
+# inputs of the last sim.delay_samples samples (engine._delay_input; one unused slot without
+# delay); stages, ytmp: RK4 stages
 # meas, meas_trig: the measured plant state (and the 3 N values after it, stages.Sensors)
 # and its trig, u_applied: the applied inputs (unused
 # where the sensors or actuators pass their input through); act_rate_scratch: the actuators'
 # rates of an evaluation outside the integrator's stages (a log row of the RK45 path)
 LoopWork = namedtuple("LoopWork", [
-    "ref", "u", "u_held", "u_scratch", "rate_held", "rate_scratch", "stages", "ytmp", "meas",
-    "meas_trig", "u_applied", "act_rate_scratch", *STAGES])
+    "ref", "u", "u_held", "u_scratch", "u_ring", "rate_held", "rate_scratch", "stages", "ytmp",
+    "meas", "meas_trig", "u_applied", "act_rate_scratch", *STAGES])
 # n: quads; n_plant: plant states; n_z: controller states; n_act: actuator states (after the
 # controller's); has_payload: the plant has payload position states after the quads'; d_plant,
 # d_ctrl, d_act, d_sens: first log column of the plant's, the controller's, the actuators' and
@@ -117,7 +119,8 @@ class Assembly:
         n, ny = self.n, self.y0.size
         return LoopWork(
             ref=np.zeros((n + 1, L.NREF)), u=np.zeros((n, 4)), u_held=np.zeros((n, 4)),
-            u_scratch=np.zeros((n, 4)), rate_held=np.zeros(self.n_z),
+            u_scratch=np.zeros((n, 4)),
+            u_ring=np.zeros((max(1, s.sim.delay_samples), n, 4)), rate_held=np.zeros(self.n_z),
             rate_scratch=np.zeros(self.n_z), stages=np.zeros((4, ny)), ytmp=np.zeros(ny),
             meas=np.zeros(self.n_plant + 3 * n), meas_trig=np.zeros((n, TRIG_WIDTH)),
             u_applied=np.zeros((n, 4)), act_rate_scratch=np.zeros(self.n_act),

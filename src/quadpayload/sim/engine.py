@@ -21,7 +21,10 @@ Two control modes (errata, control modes):
   samples (zero-order hold), as on flight hardware. The controller-state rates are held too, so
   the weights take one forward-Euler step per control period: what a digital adaptive law does.
   The actuators are physics: their states' rates are evaluated in every stage, under the held
-  command.
+  command. A control delay of ``delay`` periods (``sim.control_delay``) holds, from sample k
+  on, the input computed at sample k - delay (before sample ``delay``: the first input); the
+  controller-state rates are not delayed (the controller's own computer integrates its law at
+  once; only its output travels). docs/conventions.md, "Control delay".
 
 Divergence (non-finite state, |phi| or |theta| > 1.5 rad, position beyond 1 km) ends a run with
 a status naming the quad, the state and the time; the logs stop at the last finite sample.
@@ -243,17 +246,35 @@ def _settle(y, cur, swapped):
             y[k] = cur[k]
 
 
+@kernel(inline="always")
+def _delay_input(work, k, delay):
+    """Sample k of a delayed loop: push the input just computed (``work.u_scratch``) into the
+    ring of the last ``delay`` ones and hold the one computed at sample k - delay in
+    ``work.u_held``; sample 0 fills the ring with the first input."""
+    ring = work.u_ring
+    slot = k % delay
+    fresh = work.u_scratch
+    for i in range(fresh.shape[0]):
+        for j in range(4):
+            if k == 0:
+                for s in range(delay):
+                    ring[s, i, j] = fresh[i, j]
+            work.u_held[i, j] = ring[slot, i, j]
+            ring[slot, i, j] = fresh[i, j]
+
+
 # classical RK4 tableau: stage nodes and final weights
 RK4_NODES = (0.0, 0.5, 0.5, 1.0)
 RK4_WEIGHTS = (1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0)
 
 
-def _integrate_rk4(y, t0, dt, step_begin, step_end, sample_every, log_every, loop, work, sizes,
-                   log_t, log_y, log_diag, log_idx, log_final):
+def _integrate_rk4(y, t0, dt, step_begin, step_end, sample_every, delay, log_every, loop, work,
+                   sizes, log_t, log_y, log_diag, log_idx, log_final):
     """Advance ``y`` in place from step ``step_begin`` to ``step_end`` by classical RK4.
 
     ``sample_every = 0`` selects continuous control; otherwise the controller runs at steps that
-    are multiples of it. Logged at steps that are multiples of ``log_every`` (into row
+    are multiples of it, and its input is applied ``delay`` samples later (:func:`_delay_input`;
+    0: at once). Logged at steps that are multiples of ``log_every`` (into row
     ``log_idx[0]``, incremented) and, with ``log_final``, at ``step_end`` once the run completes.
     Returns (status, quad, state, step) at the first divergence, or (ST_COMPLETED, -1, -1,
     step_end). The chunked interface lets Python show progress between calls.
@@ -291,12 +312,15 @@ def _integrate_rk4(y, t0, dt, step_begin, step_end, sample_every, log_every, loo
             if not sampled or (st == 0 and (is_sample or is_log)):
                 if not sampled:
                     u_out, rate_out = work.u, dy[n_plant: n_plant + n_z]
-                elif is_sample:
-                    u_out, rate_out = work.u_held, work.rate_held
+                elif is_sample:  # a delayed input goes through the ring (_delay_input)
+                    u_out = work.u_scratch if delay > 0 else work.u_held
+                    rate_out = work.rate_held
                 else:  # a log step between samples: evaluate, apply the held inputs
                     u_out, rate_out = work.u_scratch, work.rate_scratch
                 _evaluate_controller(t + RK4_NODES[st] * dt, ys, loop, work, sizes, u_out,
                                      rate_out)
+                if is_sample and delay > 0:
+                    _delay_input(work, step // sample_every, delay)
             u = _applied(t + RK4_NODES[st] * dt, ys, u_cmd, loop, work, sizes,
                          dy[n_plant + n_z:])
             if st == 0 and is_log:

@@ -174,6 +174,7 @@ class Result:
             actuators=self.scenario.actuators.model,
             safety=safety_distance(self.scenario.quadrotor.arm_length),
             status=self.status_word, message=self.message)
+        metrics["control"] = control_block(self.scenario.sim)
         if self.scenario.faults:
             metrics["faults"] = self.faults
         return metrics
@@ -200,6 +201,14 @@ class Result:
         text = metrics_text(self.metrics() if metrics is None else metrics)
         return write_run_folder(Path(out_dir), lambda p: write_netcdf(p, data, coords, attrs),
                                 text)
+
+
+def control_block(sim) -> dict:
+    """The ``control`` block of metrics.json: how the controller ran (``sim.control``), at
+    which rate and with which delay (``sim.control_delay``, in s and in control periods)."""
+    sampled = sim.control == "sampled"
+    return {"mode": sim.control, "rate_hz": float(sim.control_rate) if sampled else None,
+            "delay_s": float(sim.control_delay), "delay_periods": sim.delay_samples}
 
 
 def rotor_demand(scenario: Scenario, commanded: np.ndarray) -> tuple[np.ndarray, float]:

@@ -124,7 +124,8 @@ class Rk4Run:
         s, a = self.scenario, self.assembly
         log_t, log_y, log_diag = self.logs
         code, quad, state, at = integrator(a.cacheable)(
-            self.y, 0.0, s.sim.dt, self.step, end, s.sim.sample_every, s.sim.log_every,
+            self.y, 0.0, s.sim.dt, self.step, end, s.sim.sample_every, s.sim.delay_samples,
+            s.sim.log_every,
             a.loop, self.work, a.sizes, log_t, log_y, log_diag, self.log_idx,
             end == s.sim.n_steps)
         self.step = int(at)
