@@ -91,3 +91,13 @@ def test_cli_refuses_a_delay_off_the_period_in_one_line(capsys, tmp_path):
     assert code == 2 and len(err.splitlines()) == 1
     assert "sim.control_delay" in err and "control periods" in err
     assert not (tmp_path / "run").exists()
+
+
+def test_metrics_record_the_control_and_its_delay():
+    s = load_scenario("cable-geometric", {**SAMPLED, "sim.t_final": 0.5,
+                                          "sim.control_delay": 0.02})
+    assert simulate(s).metrics()["control"] == {"mode": "sampled", "rate_hz": 100.0,
+                                                "delay_s": 0.02, "delay_periods": 2}
+    plain = simulate(load_scenario("cable-geometric", {"sim.t_final": 0.5}))
+    assert plain.metrics()["control"] == {"mode": "continuous", "rate_hz": None,
+                                          "delay_s": 0.0, "delay_periods": 0}
