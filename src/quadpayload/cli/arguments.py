@@ -122,6 +122,16 @@ def positive_int(text: str) -> int:
     return value
 
 
+def non_negative_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {text}")
+    return value
+
+
 def figure_formats(text: str) -> tuple[str, ...]:
     """``--formats png,pdf``: a comma-separated subset of :data:`FIGURE_FORMATS`."""
     fmts = tuple(f.strip().lower() for f in text.split(",") if f.strip())

@@ -1,6 +1,8 @@
 """``quadpayload study field --out DIR``: the Monte Carlo field study (every controller under
 every condition axis, paired draws) with its leaderboard, figures and report
-(quadpayload.study.field.study, docs/field-study.md)."""
+(quadpayload.study.field.study, docs/field-study.md); ``quadpayload study stress --out DIR``:
+each controller pushed along each continuous condition until it fails
+(quadpayload.study.stress)."""
 
 from __future__ import annotations
 
@@ -11,6 +13,9 @@ from quadpayload.cli.arguments import (
     CHUNKS_KEPT,
     add_chunked_run_arguments,
     make_out_folder,
+    non_negative_int,
+    positive_float,
+    positive_int,
     writing_out,
 )
 
@@ -30,7 +35,10 @@ def add_study(commands) -> None:
                     "Writes DIR/chunks/ as it goes (run it again to continue), then "
                     "DIR/runs.parquet, leaderboard.csv, overall.csv, worst.csv, figures/ and "
                     "report.md / report.html.")
-    p.add_argument("which", choices=("field",), help="the study (field)")
+    p.add_argument("which", choices=("field", "stress"),
+                   help="field: the leaderboard study; stress: the largest level of each "
+                        "continuous condition at which each controller still succeeds in at "
+                        "least half of the paired draws, by bisection")
     add_chunked_run_arguments(p)
     sizes = "; ".join(f"{name}: {size.repetitions} repetitions per cell of {size.t_final:g} s"
                       for name, size in SIZES.items())
@@ -44,10 +52,39 @@ def add_study(commands) -> None:
     p.add_argument("--axes", type=_labels, default=None, metavar="A,B",
                    help="only these condition axes (e.g. nominal,wind)")
     p.add_argument("--no-report", action="store_true", help="skip report.md / report.html")
+    stress = p.add_argument_group("stress only")
+    stress.add_argument("--conditions", type=_labels, default=None, metavar="A,B",
+                        help="only these conditions (turbulence, wind, payload_mass, mismatch, "
+                             "noise, delay; default: all)")
+    stress.add_argument("--repetitions", type=positive_int, default=None, metavar="R",
+                        help="paired draws per level (default 6)")
+    stress.add_argument("--steps", type=non_negative_int, default=None, metavar="S",
+                        help="bisection steps after the range's ends (default 5)")
+    stress.add_argument("--t-final", type=positive_float, default=None, metavar="T",
+                        help="seconds per run (default 30)")
     p.set_defaults(func=cmd_study)
 
 
+# the options of one study that the other does not take
+_STRESS_ONLY = ("conditions", "repetitions", "steps", "t_final")
+_FIELD_ONLY = ("axes", "show_run", "chunk_size")
+
+
+def _refuse_foreign(args: argparse.Namespace) -> None:
+    foreign = _FIELD_ONLY if args.which == "stress" else _STRESS_ONLY
+    given = [f"--{name.replace('_', '-')}" for name in foreign
+             if getattr(args, name) is not None]
+    if args.which == "stress" and args.no_report:
+        given.append("--no-report")
+    if given:
+        raise CliError(f"study {args.which}: {', '.join(given)} is an option of the other "
+                       f"study; allowed here: see 'quadpayload study --help'")
+
+
 def cmd_study(args: argparse.Namespace) -> int:
+    _refuse_foreign(args)
+    if args.which == "stress":
+        return cmd_stress(args)
     from quadpayload.study.field.plan import plan_field
     from quadpayload.study.field.study import run_field_study
     from quadpayload.sweep import SweepError
@@ -85,6 +122,38 @@ def cmd_study(args: argparse.Namespace) -> int:
         print()
         print(leaderboard_text(pd.read_csv(outcome.files["overall"])))
         print()
+    for path in outcome.files.values():
+        print(f"written    {path}")
+    return EXIT_OK
+
+
+def cmd_stress(args: argparse.Namespace) -> int:
+    from quadpayload.study.stress.plan import plan_stress
+    from quadpayload.study.stress.study import run_stress
+    from quadpayload.sweep import SweepError
+
+    given = {k: getattr(args, k) for k in ("repetitions", "steps", "t_final")
+             if getattr(args, k) is not None}
+    try:
+        plan = plan_stress(args.seed, controllers=args.controllers, conditions=args.conditions,
+                           **given)
+    except ValueError as exc:
+        raise CliError(str(exc)) from None
+    if args.out is None:
+        raise CliError("study stress: --out DIR is required")
+    make_out_folder(args.out)
+    try:
+        with writing_out(args.out, CHUNKS_KEPT):
+            outcome = run_stress(plan, args.out, scheduler=args.scheduler,
+                                 workers=args.workers, progress=not args.quiet)
+    except SweepError as exc:
+        raise CliError(str(exc)) from None
+    print(f"stress     {len(outcome.runs)} runs in {outcome.rounds} rounds, "
+          f"{outcome.wall_time_s:.1f} s")
+    report = outcome.files["report"].read_text().split("\n\n")
+    print()
+    print(next(block for block in report if block.startswith("| controller")))
+    print()
     for path in outcome.files.values():
         print(f"written    {path}")
     return EXIT_OK
