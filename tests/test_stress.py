@@ -100,3 +100,18 @@ def test_bad_options_are_refused_in_one_line(options, named, capsys, tmp_path):
 def test_field_refuses_the_stress_options(capsys, tmp_path):
     assert main(["study", "field", "--steps", "3", "--out", str(tmp_path / "f")]) == 2
     assert "--steps is an option of the other study" in capsys.readouterr().err
+
+
+def test_the_delay_quantum_is_the_field_conditions_control_period():
+    from quadpayload.config.scenario import load_scenario
+    from quadpayload.study.field.plan import FIELD
+    from quadpayload.study.stress.conditions import CONDITIONS
+
+    sim = load_scenario(FIELD).sim
+    assert sim.control == "sampled"
+    assert CONDITIONS["delay"].quantum == pytest.approx(1.0 / sim.control_rate)
+    # every level the search may try is a delay the scenario accepts
+    plan = plan_stress(1, controllers=("geometric",), conditions=("delay",))
+    for level in (0.005, 0.035, 0.1):
+        s = plan.scenario(plan.controllers[0], CONDITIONS["delay"], level, 0)
+        assert s.sim.delay_samples == round(level * 200)

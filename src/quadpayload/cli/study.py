@@ -57,11 +57,11 @@ def add_study(commands) -> None:
                         help="only these conditions (turbulence, wind, payload_mass, mismatch, "
                              "noise, delay; default: all)")
     stress.add_argument("--repetitions", type=positive_int, default=None, metavar="R",
-                        help="paired draws per level (default 6)")
+                        help="paired draws per level (default 8)")
     stress.add_argument("--steps", type=non_negative_int, default=None, metavar="S",
                         help="bisection steps after the range's ends (default 5)")
     stress.add_argument("--t-final", type=positive_float, default=None, metavar="T",
-                        help="seconds per run (default 30)")
+                        help="seconds per run (default 60)")
     p.set_defaults(func=cmd_study)
 
 

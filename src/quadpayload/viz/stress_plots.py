@@ -3,7 +3,8 @@ controller and condition with ``verdict``, ``level``, ``bracket_low``, ``bracket
 ``lo``, ``hi``, ``unit``): one panel per condition, a horizontal bar per controller from the
 range's low end to the level found, the bracket [last passed, first failed] as its error bar.
 A controller that fails at the low end has no bar and a hollow marker there; one that passes at
-the high end a bar to it with an arrow. Colour per controller as in the field study's figures
+the high end a bar to it marked "≥". A range of two decades or more (the noise scale) is drawn
+on a log axis. Colour per controller as in the field study's figures
 (``field_plots.controller_styles``). Matplotlib without pyplot, as in ``style``."""
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ import math
 import pandas as pd
 from matplotlib.figure import Figure
 
-from quadpayload.viz.field_plots import controller_styles
+from quadpayload.viz.field_plots import controller_styles, spans_decades
 from quadpayload.viz.style import header, panel_figure, styled
 
 
@@ -45,11 +46,15 @@ def stress_figure(table: pd.DataFrame) -> Figure:
                             va="center", fontsize=7, color="#222222")
         ax.set_yticks(range(len(names)), names, fontsize=6.5)
         ax.invert_yaxis()
-        ax.set_xlim(lo, hi + 0.04 * (hi - lo))
+        if spans_decades([lo, hi]):     # a log-scale condition (the noise scale)
+            ax.set_xscale("log")
+            ax.set_xlim(lo, hi * 1.3)
+        else:
+            ax.set_xlim(lo, hi + 0.04 * (hi - lo))
         suffix = "" if unit in ("1", "x") else f" [{unit}]"
         ax.set_title(f"{condition}{suffix}", loc="left", fontsize=8, pad=2)
         ax.grid(axis="y", visible=False)
-    fig.subplots_adjust(left=0.2, hspace=0.75)
+    fig.subplots_adjust(left=0.2, hspace=0.45)
     header(fig, "stress test: the largest level at which each controller still succeeds",
            "bar: level with a success rate of at least 50 % of the paired draws; error bar: "
            "the bracket [last level passed, first level failed]; hollow marker: fails at the "

@@ -73,8 +73,9 @@ CONDITIONS: dict[str, Condition] = {c.name: c for c in (
     Condition("turbulence", "m/s", 1.0, 40.0,
               "Dryden W20 (the field's moderate is 15.4 m/s), over the 2 m/s mean wind"),
     Condition("wind", "m/s", 0.0, 15.0, "mean wind speed along x, under moderate turbulence"),
-    Condition("payload_mass", "kg", 0.2, 3.0,
-              "the payload's mass (the field's is 0.5 kg; the field study's lightest 0.2 kg)"),
+    Condition("payload_mass", "kg", 0.5, 3.0,
+              "the payload's mass, from the field's 0.5 kg up (a lighter one is not a stress: "
+              "success need not fall with it)"),
     Condition("mismatch", "1", 0.0, 0.9,
               "the controllers' nominal mass and inertias are (1 - level) times the frame's"),
     Condition("noise", "x", 1.0, 300.0,

@@ -115,8 +115,8 @@ class StressRound:
 
 
 def plan_stress(seed: int = 1, *, controllers: tuple[str, ...] | None = None,
-                conditions: tuple[str, ...] | None = None, repetitions: int = 6,
-                t_final: float = 30.0, steps: int = 5) -> StressPlan:
+                conditions: tuple[str, ...] | None = None, repetitions: int = 8,
+                t_final: float = 60.0, steps: int = 5) -> StressPlan:
     """A stress test's plan. ``controllers``: labels of the field study's contestants or
     registered controller kinds (default: every contestant, as ``study field`` resolves them);
     ``conditions``: names of :data:`CONDITIONS` (default: every one)."""
