@@ -34,7 +34,9 @@ def add_study(commands) -> None:
                     "mismatch, wind, sensing, a rotor fault, N, the trajectory), paired draws. "
                     "Writes DIR/chunks/ as it goes (run it again to continue), then "
                     "DIR/runs.parquet, leaderboard.csv, overall.csv, worst.csv, figures/ and "
-                    "report.md / report.html.")
+                    "report.md / report.html. 'study stress' pushes every controller along "
+                    "each continuous condition until it fails (bisection on paired draws) and "
+                    "writes DIR/stress.csv, stress.md and stress.png / .svg.")
     p.add_argument("which", choices=("field", "stress"),
                    help="field: the leaderboard study; stress: the largest level of each "
                         "continuous condition at which each controller still succeeds in at "
