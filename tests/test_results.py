@@ -11,6 +11,7 @@ import xarray as xr
 
 from quadpayload import load_result, load_scenario, simulate
 from quadpayload.sim.metrics import compute_metrics
+from quadpayload.sim.results import control_block
 from quadpayload.sim.store import metrics_text
 
 
@@ -35,6 +36,8 @@ def test_saved_result_reads_back_as_the_dataset(sid, tmp_path):
         actuators=r.scenario.actuators.model, safety=4 * r.scenario.quadrotor.arm_length,
         status=ds.attrs["status"], message=ds.attrs["status_message"])
     stored, metrics = json.loads(mj.read_text()), r.metrics()
+    # the control block comes from the scenario, which the file holds, not from its arrays
+    assert stored.pop("control") == metrics.pop("control") == control_block(r.scenario.sim)
     if payload:
         largest = of_dataset.pop("max_tension_n")
         assert stored.pop("max_tension_n") == metrics.pop("max_tension_n")
