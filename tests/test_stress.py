@@ -61,7 +61,7 @@ def test_a_search_refuses_an_empty_range():
 
 
 TINY = {"controllers": ("geometric",), "conditions": ("delay",), "repetitions": 2,
-        "steps": 1, "t_final": 15.0}
+        "steps": 1, "t_final": 15.0, "gains": "default"}
 
 
 def test_same_seed_same_table_and_the_folder_is_whole(tmp_path):
@@ -81,6 +81,12 @@ def test_same_seed_same_table_and_the_folder_is_whole(tmp_path):
     assert "| `geometric` |" in (tmp_path / "a" / "stress.md").read_text()
 
 
+def test_tuned_gains_put_each_contestant_beside_its_twin():
+    plan = plan_stress(3, **{**TINY, "gains": "tuned"})
+    assert [c.label for c in plan.controllers] == ["geometric", "geometric (tuned)"]
+    assert "--controllers geometric --gains tuned" in plan.cli_options()
+
+
 def test_another_seed_draws_other_seeds():
     assert plan_stress(3, **TINY).draw_seed(0) != plan_stress(4, **TINY).draw_seed(0)
 
@@ -89,6 +95,7 @@ def test_another_seed_draws_other_seeds():
     (["--conditions", "gravity"], "--conditions: unknown gravity; allowed: turbulence"),
     (["--controllers", "lqr"], "--controllers: unknown lqr; allowed:"),
     (["--axes", "wind"], "--axes is an option of the other study"),
+    (["--size", "small"], "--size is an option of the other study"),
 ])
 def test_bad_options_are_refused_in_one_line(options, named, capsys, tmp_path):
     code = main(["study", "stress", *options, "--out", str(tmp_path / "s")])

@@ -44,7 +44,7 @@ def add_study(commands) -> None:
     add_chunked_run_arguments(p)
     sizes = "; ".join(f"{name}: {size.repetitions} repetitions per cell of {size.t_final:g} s"
                       for name, size in SIZES.items())
-    p.add_argument("--size", choices=tuple(SIZES), default="small",
+    p.add_argument("--size", choices=tuple(SIZES), default=None,
                    help=f"{sizes} (default: small, minutes on 2 cores; full is for a Dask "
                         f"cluster)")
     p.add_argument("--seed", type=int, default=1, help="the study's seed (default 1)")
@@ -73,7 +73,7 @@ def add_study(commands) -> None:
 
 # the options of one study that the other does not take
 _STRESS_ONLY = ("conditions", "repetitions", "steps", "t_final")
-_FIELD_ONLY = ("axes", "show_run", "chunk_size")
+_FIELD_ONLY = ("size", "axes", "show_run", "chunk_size")
 
 
 def _refuse_foreign(args: argparse.Namespace) -> None:
@@ -96,7 +96,7 @@ def cmd_study(args: argparse.Namespace) -> int:
     from quadpayload.sweep import SweepError
 
     try:
-        plan = plan_field(args.size, args.seed, controllers=args.controllers,
+        plan = plan_field(args.size or "small", args.seed, controllers=args.controllers,
                           axes_kept=args.axes, gains=args.gains)
     except ValueError as exc:
         raise CliError(str(exc)) from None
@@ -140,7 +140,7 @@ def cmd_stress(args: argparse.Namespace) -> int:
              if getattr(args, k) is not None}
     try:
         plan = plan_stress(args.seed, controllers=args.controllers, conditions=args.conditions,
-                           **given)
+                           gains=args.gains, **given)
     except ValueError as exc:
         raise CliError(str(exc)) from None
     if args.out is None:

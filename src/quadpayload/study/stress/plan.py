@@ -21,7 +21,8 @@ import numpy as np
 
 from quadpayload.config.scenario import load_scenario
 from quadpayload.config.schema import Scenario
-from quadpayload.study.field.plan import CONTROLLERS, FIELD, StudyController, plan_field
+from quadpayload.sim.names import untuned
+from quadpayload.study.field.plan import FIELD, StudyController, plan_field
 from quadpayload.study.stress.conditions import CONDITIONS, Condition
 
 # the first element of the stress test's spawn keys: no other study's draws start with it
@@ -39,6 +40,7 @@ class StressPlan:
     repetitions: int
     t_final: float
     steps: int
+    gains: str = "tuned"     # field.plan.GAINS: the contestants' gain sets
 
     def description(self) -> dict:
         return {"study": "stress", "seed": self.seed, "repetitions": self.repetitions,
@@ -49,7 +51,8 @@ class StressPlan:
 
     def cli_options(self) -> str:
         """The ``quadpayload study stress`` options that give this plan."""
-        return (f"--controllers {','.join(c.label for c in self.controllers)} "
+        labels = dict.fromkeys(untuned(c.label) for c in self.controllers)
+        return (f"--controllers {','.join(labels)} --gains {self.gains} "
                 f"--conditions {','.join(c.name for c in self.conditions)} "
                 f"--repetitions {self.repetitions} --steps {self.steps} "
                 f"--t-final {self.t_final:g} --seed {self.seed}")
@@ -116,12 +119,12 @@ class StressRound:
 
 def plan_stress(seed: int = 1, *, controllers: tuple[str, ...] | None = None,
                 conditions: tuple[str, ...] | None = None, repetitions: int = 8,
-                t_final: float = 60.0, steps: int = 5) -> StressPlan:
+                t_final: float = 60.0, steps: int = 5, gains: str = "tuned") -> StressPlan:
     """A stress test's plan. ``controllers``: labels of the field study's contestants or
-    registered controller kinds (default: every contestant, as ``study field`` resolves them);
+    registered controller kinds (default: every contestant), with ``gains`` as ``study
+    field`` resolves them (tuned: each contestant with its hand-set and its tuned gains);
     ``conditions``: names of :data:`CONDITIONS` (default: every one)."""
-    picked = (plan_field(controllers=controllers, axes_kept=("nominal",)).controllers
-              if controllers else CONTROLLERS)
+    picked = plan_field(controllers=controllers, axes_kept=("nominal",), gains=gains).controllers
     unknown = [c for c in conditions or () if c not in CONDITIONS]
     if unknown:
         raise ValueError(f"--conditions: unknown {', '.join(unknown)}; allowed: "
@@ -133,4 +136,5 @@ def plan_stress(seed: int = 1, *, controllers: tuple[str, ...] | None = None,
         raise ValueError(f"--t-final: must be > 0 s, got {t_final}")
     chosen = tuple(CONDITIONS[c] for c in (conditions or DEFAULT_CONDITIONS))
     return StressPlan(seed=seed, controllers=tuple(picked), conditions=chosen,
-                      repetitions=int(repetitions), t_final=float(t_final), steps=int(steps))
+                      repetitions=int(repetitions), t_final=float(t_final), steps=int(steps),
+                      gains=gains)
