@@ -12,7 +12,7 @@ import pandas as pd
 import pytest
 
 from quadpayload import load_scenario
-from quadpayload.study.field.outcomes import settle_time, windows
+from quadpayload.sim.outcomes import settle_time, windows
 from quadpayload.study.field.plan import AXIS_NAMES, CONTROLLERS, FIELD, axes, plan_field
 from quadpayload.study.field.study import run_field_study
 from quadpayload.study.field.summary import BLOCK, leaderboard_markdown

@@ -36,10 +36,12 @@ Loop = namedtuple("Loop", STAGES)
 # meas, meas_trig: the measured plant state (and the 3 N values after it, stages.Sensors)
 # and its trig, u_applied: the applied inputs (unused
 # where the sensors or actuators pass their input through); act_rate_scratch: the actuators'
-# rates of an evaluation outside the integrator's stages (a log row of the RK45 path)
+# rates of an evaluation outside the integrator's stages (a log row of the RK45 path);
+# held_ready (1,): 1 while the hold in u_held was evaluated ahead of the integrator's next
+# sample step (engine.evaluate_sample, a stepped run of quadpayload.envs), else 0
 LoopWork = namedtuple("LoopWork", [
     "ref", "u", "u_held", "u_scratch", "rate_held", "rate_scratch", "stages", "ytmp", "meas",
-    "meas_trig", "u_applied", "act_rate_scratch", *STAGES])
+    "meas_trig", "u_applied", "act_rate_scratch", "held_ready", *STAGES])
 # n: quads; n_plant: plant states; n_z: controller states; n_act: actuator states (after the
 # controller's); has_payload: the plant has payload position states after the quads'; d_plant,
 # d_ctrl, d_act, d_sens: first log column of the plant's, the controller's, the actuators' and
@@ -121,6 +123,7 @@ class Assembly:
             rate_scratch=np.zeros(self.n_z), stages=np.zeros((4, ny)), ytmp=np.zeros(ny),
             meas=np.zeros(self.n_plant + 3 * n), meas_trig=np.zeros((n, TRIG_WIDTH)),
             u_applied=np.zeros((n, 4)), act_rate_scratch=np.zeros(self.n_act),
+            held_ready=np.zeros(1, dtype=np.int64),
             **{stage: self.parts[stage].work(s, ctx) for stage in STAGES})
 
 

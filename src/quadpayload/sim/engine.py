@@ -295,8 +295,11 @@ def _integrate_rk4(y, t0, dt, step_begin, step_end, sample_every, log_every, loo
                     u_out, rate_out = work.u_held, work.rate_held
                 else:  # a log step between samples: evaluate, apply the held inputs
                     u_out, rate_out = work.u_scratch, work.rate_scratch
-                _evaluate_controller(t + RK4_NODES[st] * dt, ys, loop, work, sizes, u_out,
-                                     rate_out)
+                if is_sample and work.held_ready[0] != 0:
+                    work.held_ready[0] = 0  # evaluate_sample ran at this (t, y): keep its hold
+                else:
+                    _evaluate_controller(t + RK4_NODES[st] * dt, ys, loop, work, sizes, u_out,
+                                         rate_out)
             u = _applied(t + RK4_NODES[st] * dt, ys, u_cmd, loop, work, sizes,
                          dy[n_plant + n_z:])
             if st == 0 and is_log:
@@ -332,13 +335,26 @@ def _integrate_rk4(y, t0, dt, step_begin, step_end, sample_every, log_every, loo
     return L.ST_COMPLETED, -1, -1, step_end
 
 
+def _evaluate_sample(y, t0, dt, step, loop, work, sizes):
+    """The sampled controller's evaluation at step ``step`` of state ``y``, as
+    :func:`_integrate_rk4` makes it at a sample step: the held inputs and controller-state rates
+    into ``work.u_held`` and ``work.rate_held``, the measurement into ``work.meas``. Marks the
+    hold ready (``work.held_ready``), so the integrator's next call, starting at this step,
+    applies the hold (changed or not, quadpayload.envs) instead of evaluating again."""
+    plant_prepare(loop.plant, y, work.plant)
+    _evaluate_controller(t0 + step * dt + RK4_NODES[0] * dt, y, loop, work, sizes,
+                         work.u_held, work.rate_held)
+    work.held_ready[0] = 1
+
+
 # one Python source, two dispatchers each: the package's parts compile into the on-disk cache; a
 # part from outside the package (stages.Part.cacheable) compiles for the process only, since the
 # cache index pickles the parameter types by module name. The integrator releases the GIL, so a
 # batch runs on several threads through the same compiled function.
 _ENTRY_POINTS = {"integrate_rk4": (_integrate_rk4, {"nogil": True}),
                  "closed_loop_rhs": (_closed_loop_rhs, {}),
-                 "log_sample": (_log_sample, {})}
+                 "log_sample": (_log_sample, {}),
+                 "evaluate_sample": (_evaluate_sample, {"nogil": True})}
 _COMPILED = {(name, cache): kernel(cache=cache, **options)(fn)
              for name, (fn, options) in _ENTRY_POINTS.items() for cache in (True, False)}
 integrate_rk4 = _COMPILED["integrate_rk4", True]

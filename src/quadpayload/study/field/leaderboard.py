@@ -40,7 +40,7 @@ import pandas as pd
 from scipy.stats import binomtest
 
 from quadpayload.study.field.intervals import RESAMPLES, median_interval, wilson_interval
-from quadpayload.study.field.outcomes import MEASURES as OUTCOME_MEASURES
+from quadpayload.sim.outcomes import MEASURES as OUTCOME_MEASURES
 
 MEASURES = tuple(OUTCOME_MEASURES)
 CELL = ("axis", "condition")

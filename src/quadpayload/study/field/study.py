@@ -16,7 +16,7 @@ from typing import Any
 import pandas as pd
 
 from quadpayload.sim.lock import folder_lock
-from quadpayload.study.field.outcomes import MEASURES, outcomes
+from quadpayload.sim.outcomes import MEASURES, outcomes
 from quadpayload.study.field.plan import REFERENCE, FieldPlan
 from quadpayload.sweep.execute import run_chunks, simulate_rows
 

@@ -16,7 +16,7 @@ import math
 import numpy as np
 import pandas as pd
 
-from quadpayload.study.field.outcomes import SUCCESS_PAYLOAD_RMS_M
+from quadpayload.sim.outcomes import SUCCESS_PAYLOAD_RMS_M
 
 RMS_SCALE_M = SUCCESS_PAYLOAD_RMS_M     # where the continuous term is half its cap [m]
 
