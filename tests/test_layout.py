@@ -1,5 +1,5 @@
-"""The package's layers import one way: config -> core -> sim -> viz -> sweep -> study -> cli
-(the field study runs on the sweep machinery).
+"""The package's layers import one way: config -> core -> sim -> envs, viz -> sweep -> study -> cli
+(the field study runs on the sweep machinery; the learning environments build on runs alone).
 
 Every import counts, the ones inside functions too (they are how the command line stays fast,
 not a way around the layering). ``core.builtin`` is loaded by name from ``config`` (a plug-in)."""
@@ -16,10 +16,11 @@ ALLOWED = {
     "config": set(),
     "core": {"config"},
     "sim": {"config", "core"},
+    "envs": {"config", "core", "sim"},
     "viz": {"config", "core", "sim"},
-    "study": {"config", "core", "sim", "viz", "sweep"},
+    "study": {"config", "core", "sim", "envs", "viz", "sweep"},
     "sweep": {"config", "core", "sim", "viz"},
-    "cli": {"config", "core", "sim", "viz", "study", "sweep"},
+    "cli": {"config", "core", "sim", "envs", "viz", "study", "sweep"},
 }
 
 

@@ -52,3 +52,7 @@ def __getattr__(name: str):
 
 def __dir__() -> list[str]:
     return sorted(set(globals()) | set(_LAZY))
+
+
+if "gymnasium" in __import__("sys").modules:  # quadpayload/Transport-v0 in its registry
+    _import_module(f"{__name__}.envs.registration").register_envs()

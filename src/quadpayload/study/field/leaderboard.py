@@ -39,8 +39,8 @@ import numpy as np
 import pandas as pd
 from scipy.stats import binomtest
 
-from quadpayload.study.field.intervals import RESAMPLES, median_interval, wilson_interval
 from quadpayload.sim.outcomes import MEASURES as OUTCOME_MEASURES
+from quadpayload.study.field.intervals import RESAMPLES, median_interval, wilson_interval
 
 MEASURES = tuple(OUTCOME_MEASURES)
 CELL = ("axis", "condition")

@@ -13,8 +13,8 @@ from pathlib import Path
 import pandas as pd
 
 from quadpayload.sim.names import AXES, MEASURES
-from quadpayload.study.document import BAD, GOOD, Document, Figure, Paragraph, Section, Table
 from quadpayload.sim.outcomes import SAFETY_DISTANCE_M, SUCCESS_PAYLOAD_RMS_M, windows
+from quadpayload.study.document import BAD, GOOD, Document, Figure, Paragraph, Section, Table
 from quadpayload.study.field.plan import FieldPlan
 from quadpayload.study.field.summary import significant
 

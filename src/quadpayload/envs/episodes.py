@@ -1,0 +1,158 @@
+"""Episodes of W worlds of one scenario: actions in, observations, rewards and ends out. The
+single environment is W = 1, the vector environment W = num_envs: one code path, so the two
+agree bit for bit on the same seeds and actions."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+
+from quadpayload.config.scenario import ScenarioError, load_scenario, parse_overrides
+from quadpayload.envs.actions import (
+    ACTION_WIDTH,
+    DEFAULT_RESIDUAL_SCALE,
+    ActionMap,
+    check_residual_plant,
+    checked,
+    residual_controller,
+)
+from quadpayload.envs.observations import OBS_WIDTH, observe
+from quadpayload.envs.rewards import (
+    RewardWeights,
+    Terminations,
+    configured,
+    evaluate,
+    separation_limit,
+)
+from quadpayload.envs.worlds import Worlds
+from quadpayload.sim.results import RunStatus
+
+DEFAULT_SCENARIO = "field-nsmc"
+DEFAULT_ACTION = "residual:nsmc"
+DEFAULT_CONTROL_RATE = 100.0
+
+
+def environment_scenario(scenario, overrides, action: str, control_rate: float | None):
+    """The validated scenario of an environment: ``scenario`` (a shipped id, a YAML path or a
+    mapping) with the residual's controller, then ``overrides`` (a mapping of dotted keys or
+    ``key=value`` strings, as ``--set``), loaded by the config loader of ``quadpayload run``
+    (ScenarioError on a bad key). Control is sampled at ``control_rate`` [Hz]; None keeps a
+    sampled scenario's own rate and samples a continuous one at 100 Hz."""
+    if overrides is None:
+        given = {}
+    elif isinstance(overrides, Mapping):
+        given = dict(overrides)
+    elif isinstance(overrides, Sequence) and not isinstance(overrides, str):
+        given = parse_overrides(list(overrides))
+    else:
+        raise ScenarioError("overrides: a mapping of dotted keys to values or a list of "
+                            "'key=value' strings")
+    controller = residual_controller(action)
+    base = {}
+    if control_rate is not None:
+        base = {"sim.control": "sampled", "sim.control_rate": float(control_rate)}
+    if controller is not None:
+        if given.get("controller.kind", controller) != controller:
+            raise ValueError(f"action: residual:{controller} runs controller {controller}, the "
+                             f"overrides select controller.kind {given['controller.kind']}")
+        base["controller.kind"] = controller
+    try:
+        s = load_scenario(scenario, {**base, **given})
+    except ScenarioError:
+        if controller is None:
+            raise
+        plain = load_scenario(scenario, {**{k: v for k, v in base.items()
+                                             if k != "controller.kind"}, **given})
+        check_residual_plant(plain, controller)
+        raise
+    if s.sim.control == "continuous":
+        if control_rate is not None or "sim.control" in given:
+            raise ValueError("sim.control: an environment steps sampled control (sim.control = "
+                             "sampled), one step per control period")
+        s = load_scenario(scenario, {**base, "sim.control": "sampled",
+                                     "sim.control_rate": DEFAULT_CONTROL_RATE, **given})
+    return s
+
+
+class Episodes:
+    """W worlds stepped together, each with its own episode."""
+
+    def __init__(self, scenario=DEFAULT_SCENARIO, overrides=None, *, action=DEFAULT_ACTION,
+                 control_rate=None, residual_scale=DEFAULT_RESIDUAL_SCALE,
+                 reward=None, termination=None, n_worlds=1, threads=1):
+        self.scenario = environment_scenario(scenario, overrides, action, control_rate)
+        self.action_key = action
+        self.actions = ActionMap.of(action, self.scenario, residual_scale)
+        self.weights = configured(RewardWeights, reward, "reward")
+        self.terminations = configured(Terminations, termination, "termination")
+        self.d_safe = separation_limit(self.terminations, self.scenario)
+        self.worlds = Worlds(self.scenario, n_worlds, threads)
+        self.n = self.worlds.n
+        W = self.worlds.n_worlds
+        self.command = np.zeros((W, self.n, ACTION_WIDTH))    # the controller's own, normalised
+        self.a_before = np.zeros((W, self.n, ACTION_WIDTH))
+        self.obs = np.zeros((W, self.n, OBS_WIDTH), dtype=np.float32)
+
+    @property
+    def n_worlds(self) -> int:
+        return self.worlds.n_worlds
+
+    def reset(self, w: int, seed: int) -> None:
+        """World ``w``'s new episode under ``seed``: its observation in ``obs[w]``."""
+        self.worlds.reset(w, seed)
+        self.a_before[w] = 0.0
+        self._observe(np.array([w]))
+
+    def _observe(self, ws: np.ndarray) -> None:
+        wd = self.worlds
+        self.command[ws] = self.actions.normalised(wd.u_held[ws])
+        self.obs[ws] = observe(wd.measured()[ws], wd.ref[ws], self.command[ws], self.n,
+                               wd.has_payload)
+
+    def _observe_end(self, ws: np.ndarray) -> None:
+        """The observation of an episode's last state: no sample is taken there, so the true
+        state under the last reference and command."""
+        wd = self.worlds
+        self.obs[ws] = observe(wd.true_plant()[ws], wd.ref[ws], self.command[ws], self.n,
+                               wd.has_payload)
+
+    def step(self, actions: np.ndarray, active: np.ndarray):
+        """Apply ``actions`` (W, N, 4) to the active worlds and advance them one control period.
+        Returns (reward, terminated, truncated, why) (W,) each; the observations are in
+        ``obs``."""
+        wd = self.worlds
+        a = checked(actions, (self.n_worlds, self.n, ACTION_WIDTH), self.action_key)
+        ws = np.flatnonzero(active)
+        a_clipped = np.clip(a, -1.0, 1.0)
+        wd.u_held[ws] = self.actions.inputs(a_clipped[ws], wd.u_held[ws])
+        wd.step(active)
+        reward, terminated, why = evaluate(wd.true_plant(), wd.ref, a_clipped, self.a_before,
+                                           self.n, wd.has_payload, self.weights,
+                                           self.terminations, self.d_safe)
+        for w in ws:
+            status = RunStatus(*(int(v) for v in wd.codes[w]))
+            if not status.completed:
+                terminated[w] = True
+                why[w] = status.message(wd.has_payload)
+        truncated = (wd.steps >= wd.n_steps) & ~terminated
+        self.a_before[ws] = a_clipped[ws]
+        ended = terminated[ws] | truncated[ws]
+        self._observe(ws[~ended])
+        self._observe_end(ws[ended])
+        idle = ~np.asarray(active, bool)
+        reward[idle] = 0.0
+        terminated[idle] = False
+        truncated[idle] = False
+        return reward, terminated, truncated, why
+
+    def end_info(self, w: int, why: str) -> dict:
+        """What ``info`` carries at the end of world ``w``'s episode: the field study's outcome
+        measures (sim/outcomes.py), the run's status and the termination's reason."""
+        result = self.worlds.result(w)
+        return {"outcomes": self.worlds.outcomes(w), "status": result.message,
+                "termination": why, "t_end_s": float(self.worlds.steps[w]
+                                                     * self.scenario.sim.dt)}
+
+    def time(self, w: int) -> float:
+        return float(self.worlds.steps[w] * self.scenario.sim.dt)

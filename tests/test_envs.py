@@ -1,0 +1,130 @@
+"""The learning environments (quadpayload.envs): a stepped episode is the run itself, the
+vector environment is the single one bit for bit, autoreset, Gymnasium's checker and the
+refusals of bad input."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import quadpayload as qp
+from quadpayload.config.scenario import ScenarioError
+from quadpayload.envs import ENV_ID
+from quadpayload.envs.transport import TransportEnv
+from quadpayload.envs.vector import TransportVectorEnv
+
+SHORT = {"sim.t_final": 0.3}
+
+
+def _episode(env, actions):
+    """(obs, reward, terminated, truncated) of every step under ``actions`` (T, N, 4)."""
+    out = []
+    for a in actions:
+        obs, r, term, trunc, _ = env.step(a)
+        out.append((obs, r, term, trunc))
+        if term or trunc:
+            break
+    return out
+
+
+def test_a_stepped_episode_is_the_run_bit_for_bit():
+    env = gym.make(ENV_ID, overrides={"sim.t_final": 1.0})
+    env.reset()
+    done = False
+    while not done:
+        _, _, term, trunc, info = env.step(np.zeros((3, 4), np.float32))
+        done = term or trunc
+    assert trunc and info["status"] == "completed" and "payload_rms_m" in info["outcomes"]
+    stepped = env.unwrapped.episodes.worlds.result(0)
+    run = qp.simulate(qp.load_scenario("field-nsmc", {"sim.t_final": 1.0}))
+    for name in ("time", "states", "diag", "theta_final"):
+        assert np.array_equal(getattr(run, name), getattr(stepped, name), equal_nan=True), name
+
+
+def test_reset_with_a_seed_is_reproducible():
+    env = TransportEnv(overrides=SHORT)
+    actions = np.random.default_rng(3).uniform(-1, 1, (5, 3, 4)).astype(np.float32)
+    runs = []
+    for seed in (7, 7, 8):
+        obs, _ = env.reset(seed=seed)
+        runs.append([obs] + [o for o, *_ in _episode(env, actions)])
+    assert all(np.array_equal(a, b) for a, b in zip(runs[0], runs[1], strict=True))
+    assert not np.array_equal(runs[0][-1], runs[2][-1])
+
+
+def test_the_vector_environment_is_the_single_one_with_autoreset():
+    W, T = 3, 70   # 0.3 s at 200 Hz: 60 steps, then the next episodes
+    vec = gym.make_vec(ENV_ID, num_envs=W, overrides=SHORT, threads=2)
+    assert isinstance(vec.unwrapped, TransportVectorEnv)
+    assert vec.metadata["autoreset_mode"] == gym.vector.AutoresetMode.NEXT_STEP
+    actions = np.random.default_rng(5).uniform(-1, 1, (T, W, 3, 4)).astype(np.float32)
+    obs, _ = vec.reset(seed=11)
+    singles = [TransportEnv(overrides=SHORT) for _ in range(W)]
+    first = [e.reset(seed=11 + w)[0] for w, e in enumerate(singles)]
+    assert all(np.array_equal(obs[w], first[w]) for w in range(W))
+    ended = np.zeros(W, bool)
+    restarts = 0
+    for k in range(T):
+        obs, reward, term, trunc, info = vec.step(actions[k])
+        for w, env in enumerate(singles):
+            if ended[w]:   # NEXT_STEP: this step resets the world, its action ignored
+                o, r, te, tr = env.reset()[0], 0.0, False, False
+                restarts += 1
+            else:
+                o, r, te, tr, _ = env.step(actions[k, w])
+            assert np.array_equal(obs[w], o) and reward[w] == r, (k, w)
+            assert (term[w], trunc[w]) == (te, tr), (k, w)
+        ended = term | trunc
+        if ended.any():
+            assert info["_outcomes"][ended].all() and not info["_outcomes"][~ended].any()
+    assert restarts == W
+
+
+@pytest.mark.parametrize("action", ["rotor_forces", "thrust_torques", "residual:nsmc",
+                                    "residual:geometric"])
+def test_gymnasiums_checker_passes_every_action_type(action):
+    from gymnasium.utils.env_checker import check_env
+
+    check_env(TransportEnv(overrides=SHORT, action=action), skip_render_check=True)
+
+
+@pytest.mark.parametrize(("kwargs", "message"), [
+    ({"action": "torques"}, "action: one of rotor_forces, thrust_torques, residual:"),
+    ({"action": "residual:nope"}, "residual:geometric"),
+    ({"scenario": "paper-nsmc", "action": "residual:geometric"},
+     "residual:geometric does not apply to plant.model 'paper'"),
+    ({"reward": {"speed": 1.0}}, "reward: unknown key 'speed'; known: alive"),
+])
+def test_bad_settings_are_refused_naming_what_is_allowed(kwargs, message):
+    with pytest.raises(ValueError, match=message.replace("(", r"\(")):
+        TransportEnv(**{"overrides": SHORT, **kwargs})
+
+
+def test_a_bad_key_is_refused_as_by_quadpayload_run():
+    with pytest.raises(ScenarioError, match="sim.t_finale"):
+        TransportEnv(overrides={"sim.t_finale": 1.0})
+
+
+@pytest.mark.parametrize(("action", "message"), [
+    (np.zeros((2, 4)), r"shape \(3, 4\).*got shape \(2, 4\)"),
+    (np.full((3, 4), np.nan), "finite values in \\[-1, 1\\], got NaN"),
+])
+def test_a_bad_action_is_refused(action, message):
+    env = TransportEnv(overrides=SHORT)
+    env.reset()
+    with pytest.raises(ValueError, match=message):
+        env.step(action)
+
+
+def test_make_by_module_prefix_and_after_import_quadpayload():
+    import subprocess
+    import sys
+
+    code = ("import gymnasium, quadpayload; e = gymnasium.make('quadpayload/Transport-v0'); "
+            "f = gymnasium.make('quadpayload.envs:quadpayload/Transport-v0'); "
+            "print(e.observation_space.shape, f.action_space.shape)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "(3, 25) (3, 4)"
