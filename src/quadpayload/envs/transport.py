@@ -79,3 +79,6 @@ class TransportEnv(gym.Env):
             info.update(ep.end_info(0, why[0]))
         return (ep.obs[0].copy(), float(reward[0]), bool(terminated[0]), bool(truncated[0]),
                 info)
+
+    def close(self):
+        self.episodes.worlds.close()

@@ -1,5 +1,6 @@
-"""The vector environment of ``quadpayload/Transport-v0`` (``gymnasium.make_vec``): every world
-stepped in one compiled call, autoreset ``NEXT_STEP``."""
+"""The vector environment of ``quadpayload/Transport-v0`` (``gymnasium.make_vec``): its worlds
+stepped by the compiled integrator on threads, no Python environment per world, autoreset
+``NEXT_STEP``."""
 
 from __future__ import annotations
 
@@ -84,3 +85,6 @@ class TransportVectorEnv(VectorEnv):
         self._autoreset = terminated | truncated
         return (ep.obs.copy(), reward.astype(np.float64), terminated.copy(), truncated.copy(),
                 infos)
+
+    def close_extras(self, **kwargs):
+        self.episodes.worlds.close()

@@ -11,8 +11,7 @@ episode is a run, bit for bit.
 
 :class:`Worlds` keeps W worlds of one scenario (one per seed) whose held commands, states and
 measurements are views of stacked arrays, so actions and observations are whole-array numpy
-operations; the integration of all worlds is one compiled call over threads
-(:func:`quadpayload.envs.kernels.step_worlds`).
+operations; the integration runs on threads (:class:`quadpayload.envs.stepping.Stepper`).
 """
 
 from __future__ import annotations
@@ -23,7 +22,7 @@ import numpy as np
 
 from quadpayload.config.schema import Scenario
 from quadpayload.core import layout as L
-from quadpayload.envs.kernels import WorldTable, step_worlds
+from quadpayload.envs.stepping import Stepper, world_row
 from quadpayload.sim.assemble import assemble
 from quadpayload.sim.engine import compiled
 from quadpayload.sim.outcomes import outcomes
@@ -65,7 +64,8 @@ class Worlds:
         self.ref = np.zeros((W, self.n + 1, L.NREF))
         self.steps = np.zeros(W, dtype=np.int64)
         self.codes = np.zeros((W, 3), dtype=np.int64)
-        self.table: WorldTable | None = None
+        self.stepper = Stepper(W, self.threads, scenario.sim.sample_every, scenario.sim.n_steps,
+                               self.cacheable)
 
     @property
     def sample_every(self) -> int:
@@ -88,15 +88,12 @@ class Worlds:
         self.codes[w] = (L.ST_COMPLETED, -1, -1)
         compiled("evaluate_sample", self.cacheable)(run.y, 0.0, s.sim.dt, 0, run.assembly.loop,
                                                     run.work, run.assembly.sizes)
-        self.table = None  # the compiled call's table of worlds is rebuilt
+        self.stepper.rows[w] = world_row(run)
 
     def step(self, active: np.ndarray) -> None:
-        """Advance the ``active`` worlds (W,) bool by one control period (all in one compiled
-        call), their controllers evaluated at the next sample step unless the episode ended."""
-        if self.table is None:
-            self.table = WorldTable.of(self.runs)
-        step_worlds(self.table, self.steps, self.codes, active, self.sample_every, self.n_steps,
-                    self.threads, self.cacheable)
+        """Advance the ``active`` worlds (W,) bool by one control period  (on the stepper's
+        threads), their controllers evaluated at the next sample step unless the episode ended."""
+        self.stepper.step(self.steps, self.codes, active)
         for w in np.flatnonzero(active):
             run = self.runs[w]
             run.step = int(self.steps[w])
@@ -108,6 +105,9 @@ class Worlds:
         """(W, n_plant) the plant state each world's controller measured at its last sample
         (the true state where the sensors pass it through)."""
         return self.y[:, :self.n_plant] if self.sense_passthrough else self.meas[:, :self.n_plant]
+
+    def close(self) -> None:
+        self.stepper.close()
 
     def true_plant(self) -> np.ndarray:
         return self.y[:, :self.n_plant]

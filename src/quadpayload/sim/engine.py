@@ -360,6 +360,7 @@ _COMPILED = {(name, cache): kernel(cache=cache, **options)(fn)
 integrate_rk4 = _COMPILED["integrate_rk4", True]
 closed_loop_rhs = _COMPILED["closed_loop_rhs", True]
 log_sample = _COMPILED["log_sample", True]
+evaluate_sample = _COMPILED["evaluate_sample", True]
 
 
 def compiled(name: str, cacheable: bool):

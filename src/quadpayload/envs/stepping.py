@@ -1,0 +1,66 @@
+"""One control period of many worlds: the run's compiled integrator and the sampled
+controller's evaluation (sim/engine.py) for every active world, on a pool of threads.
+
+As in a batch (sim/batch.py), the compiled calls release the GIL and each thread steps one
+contiguous share of the worlds; a world's calls are the same whether it is stepped alone or
+beside others, so a world of the vector environment equals the single environment bit for bit.
+"""
+
+from __future__ import annotations
+
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+
+from quadpayload.core import layout as L
+from quadpayload.sim.engine import compiled, integrator
+
+
+def world_row(run) -> tuple:
+    """The arguments of a world's integrator call (``Rk4Run``), gathered once per reset."""
+    a, s = run.assembly, run.scenario
+    return (run.y, s.sim.dt, s.sim.log_every, a.loop, run.work, a.sizes, *run.logs, run.log_idx)
+
+
+class Stepper:
+    """Steps worlds by one control period on ``threads`` threads."""
+
+    def __init__(self, n_worlds: int, threads: int, sample_every: int, n_steps: int,
+                 cacheable: bool):
+        self.rows: list[tuple | None] = [None] * n_worlds
+        self.sample_every = sample_every
+        self.n_steps = n_steps
+        self.rk4 = integrator(cacheable)
+        self.evaluate = compiled("evaluate_sample", cacheable)
+        self.threads = max(1, min(int(threads), n_worlds))
+        self.pool = ThreadPoolExecutor(self.threads) if self.threads > 1 else None
+
+    def step(self, steps: np.ndarray, codes: np.ndarray, active: np.ndarray) -> None:
+        """Advance each active world w from ``steps[w]`` by one control period (to ``n_steps``
+        at most), then evaluate its controller at the new step unless it ended there or
+        diverged; ``steps`` and ``codes`` (W, 3: status, quad, state) are updated in place."""
+        ws = np.flatnonzero(active)
+        if self.pool is None or ws.size < 2:
+            self._share(ws, steps, codes)
+            return
+        k = min(self.threads, ws.size)
+        shares = [ws[i * ws.size // k:(i + 1) * ws.size // k] for i in range(k)]
+        list(self.pool.map(lambda share: self._share(share, steps, codes), shares))
+
+    def _share(self, ws, steps, codes) -> None:
+        rk4, evaluate, every, n_steps = self.rk4, self.evaluate, self.sample_every, self.n_steps
+        for w in ws:
+            y, dt, log_every, loop, work, sizes, log_t, log_y, log_diag, log_idx = self.rows[w]
+            begin = int(steps[w])
+            end = min(begin + every, n_steps)
+            code, quad, state, at = rk4(y, 0.0, dt, begin, end, every, log_every, loop, work,
+                                        sizes, log_t, log_y, log_diag, log_idx, end == n_steps)
+            steps[w] = at
+            codes[w, 0], codes[w, 1], codes[w, 2] = code, quad, state
+            if code == L.ST_COMPLETED and end < n_steps:
+                evaluate(y, 0.0, dt, end, loop, work, sizes)
+
+    def close(self) -> None:
+        if self.pool is not None:
+            self.pool.shutdown(wait=True)
+            self.pool = None
