@@ -128,3 +128,17 @@ def test_make_by_module_prefix_and_after_import_quadpayload():
                          timeout=300)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "(3, 25) (3, 4)"
+
+
+def test_pettingzoos_parallel_api_test_passes():
+    from pettingzoo.test import parallel_api_test
+
+    from quadpayload.envs.parallel import TransportParallelEnv
+
+    env = TransportParallelEnv(overrides=SHORT)
+    parallel_api_test(env, num_cycles=80)
+    obs, _ = env.reset(seed=2)
+    assert sorted(obs) == ["quad_1", "quad_2", "quad_3"]
+    assert env.state().shape == (6 + 3 * 12,) == env.state_space.shape
+    single = TransportEnv(overrides=SHORT)
+    assert np.array_equal(single.reset(seed=2)[0][1], obs["quad_2"])
