@@ -142,3 +142,32 @@ def test_pettingzoos_parallel_api_test_passes():
     assert env.state().shape == (6 + 3 * 12,) == env.state_space.shape
     single = TransportEnv(overrides=SHORT)
     assert np.array_equal(single.reset(seed=2)[0][1], obs["quad_2"])
+
+
+def test_the_sb3_adapter_resets_an_ended_world_at_once():
+    from quadpayload.envs.sb3 import TransportSB3VecEnv
+
+    venv = TransportSB3VecEnv(2, overrides=SHORT)
+    assert venv.seed(4) == [4, 5]
+    obs = venv.reset()
+    assert obs.shape == (2, 3, 25) and venv.action_space.shape == (3, 4)
+    single = TransportEnv(overrides=SHORT)
+    assert np.array_equal(obs[1], single.reset(seed=5)[0])
+    zero = np.zeros((2, 3, 4), np.float32)
+    for _ in range(59):
+        obs, rewards, dones, infos = venv.step(zero)
+        assert not dones.any() and infos == [{}, {}]
+        assert rewards.dtype == np.float32 and rewards.shape == (2,)
+    venv.step_async(zero)
+    obs, rewards, dones, infos = venv.step_wait()
+    assert dones.all() and all(i["TimeLimit.truncated"] for i in infos)
+    assert all("payload_rms_m" in i["outcomes"] for i in infos)
+    last = single
+    for _ in range(60):
+        o, *_ = last.step(zero[1])
+    assert np.array_equal(infos[1]["terminal_observation"], o)
+    assert np.array_equal(obs[1], single.reset()[0])   # the next episode's first observation
+    assert venv.env_is_wrapped(object) == [False, False]
+    assert venv.get_attr("num_envs") == [2, 2]
+    assert len(venv.env_method("_seeds", 1, indices=[0])) == 1
+    venv.close()

@@ -73,18 +73,26 @@ class TransportVectorEnv(VectorEnv):
         return self.episodes.obs.copy(), {"seed": np.array(seeds)}
 
     def step(self, actions):
+        obs, reward, terminated, truncated, ends = self.step_worlds(actions)
+        infos: dict = {}
+        for w, info in ends.items():
+            infos = self._add_info(infos, info, w)
+        return obs, reward, terminated, truncated, infos
+
+    def step_worlds(self, actions):
+        """(obs, reward, terminated, truncated, ends) of one step: ``ends`` maps each world
+        whose episode ended at this step to its end-of-episode info."""
         ep = self.episodes
         restart = self._autoreset.copy()
-        infos: dict = {}
         for w in np.flatnonzero(restart):
             self._reset_world(w, None)
         active = ~restart
         reward, terminated, truncated, why = ep.step(actions, active)
-        for w in np.flatnonzero(active & (terminated | truncated)):
-            infos = self._add_info(infos, ep.end_info(w, why[w]), w)
+        ends = {int(w): ep.end_info(w, why[w])
+                for w in np.flatnonzero(active & (terminated | truncated))}
         self._autoreset = terminated | truncated
         return (ep.obs.copy(), reward.astype(np.float64), terminated.copy(), truncated.copy(),
-                infos)
+                ends)
 
     def close_extras(self, **kwargs):
         self.episodes.worlds.close()
