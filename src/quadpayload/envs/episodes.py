@@ -9,6 +9,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from quadpayload.config.scenario import ScenarioError, load_scenario, parse_overrides
+from quadpayload.core import layout as L
 from quadpayload.envs.actions import (
     ACTION_WIDTH,
     DEFAULT_RESIDUAL_SCALE,
@@ -26,7 +27,6 @@ from quadpayload.envs.rewards import (
     separation_limit,
 )
 from quadpayload.envs.worlds import Worlds
-from quadpayload.sim.results import RunStatus
 
 DEFAULT_SCENARIO = "field-nsmc"
 DEFAULT_ACTION = "residual:nsmc"
@@ -105,6 +105,8 @@ class Episodes:
         self._observe(np.array([w]))
 
     def _observe(self, ws: np.ndarray) -> None:
+        if ws.size == 0:
+            return
         wd = self.worlds
         self.command[ws] = self.actions.normalised(wd.u_held[ws])
         self.obs[ws] = observe(wd.measured()[ws], wd.ref[ws], self.command[ws], self.n,
@@ -113,6 +115,8 @@ class Episodes:
     def _observe_end(self, ws: np.ndarray) -> None:
         """The observation of an episode's last state: no sample is taken there, so the true
         state under the last reference and command."""
+        if ws.size == 0:
+            return
         wd = self.worlds
         self.obs[ws] = observe(wd.true_plant()[ws], wd.ref[ws], self.command[ws], self.n,
                                wd.has_payload)
@@ -130,11 +134,9 @@ class Episodes:
         reward, terminated, why = evaluate(wd.true_plant(), wd.ref, a_clipped, self.a_before,
                                            self.n, wd.has_payload, self.weights,
                                            self.terminations, self.d_safe)
-        for w in ws:
-            status = RunStatus(*(int(v) for v in wd.codes[w]))
-            if not status.completed:
-                terminated[w] = True
-                why[w] = status.message(wd.has_payload)
+        for w in ws[wd.codes[ws, 0] != L.ST_COMPLETED]:   # diverged
+            terminated[w] = True
+            why[w] = wd.status(w).message(wd.has_payload)
         truncated = (wd.steps >= wd.n_steps) & ~terminated
         self.a_before[ws] = a_clipped[ws]
         ended = terminated[ws] | truncated[ws]

@@ -13,7 +13,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 
 from quadpayload.core import layout as L
-from quadpayload.sim.engine import compiled, integrator
+from quadpayload.sim.engine import entry_point
 
 
 def world_row(run) -> tuple:
@@ -30,8 +30,8 @@ class Stepper:
         self.rows: list[tuple | None] = [None] * n_worlds
         self.sample_every = sample_every
         self.n_steps = n_steps
-        self.rk4 = integrator(cacheable)
-        self.evaluate = compiled("evaluate_sample", cacheable)
+        self.cacheable = cacheable
+        self.rk4 = self.evaluate = None  # the compiled code, resolved at the first step
         self.threads = max(1, min(int(threads), n_worlds))
         self.pool = ThreadPoolExecutor(self.threads) if self.threads > 1 else None
 
@@ -40,12 +40,25 @@ class Stepper:
         at most), then evaluate its controller at the new step unless it ended there or
         diverged; ``steps`` and ``codes`` (W, 3: status, quad, state) are updated in place."""
         ws = np.flatnonzero(active)
+        if self.rk4 is None and ws.size:
+            self._resolve(self.rows[ws[0]])
         if self.pool is None or ws.size < 2:
             self._share(ws, steps, codes)
             return
         k = min(self.threads, ws.size)
         shares = [ws[i * ws.size // k:(i + 1) * ws.size // k] for i in range(k)]
         list(self.pool.map(lambda share: self._share(share, steps, codes), shares))
+
+    def _resolve(self, row) -> None:
+        """The compiled code of the worlds' integrator and evaluation (every world of one
+        scenario has the same argument types)."""
+        y, dt, log_every, loop, work, sizes, log_t, log_y, log_diag, log_idx = row
+        every = self.sample_every
+        self.rk4 = entry_point("integrate_rk4", self.cacheable, (
+            y, 0.0, dt, 0, every, every, log_every, loop, work, sizes, log_t, log_y, log_diag,
+            log_idx, False))
+        self.evaluate = entry_point("evaluate_sample", self.cacheable,
+                                    (y, 0.0, dt, 0, loop, work, sizes))
 
     def _share(self, ws, steps, codes) -> None:
         rk4, evaluate, every, n_steps = self.rk4, self.evaluate, self.sample_every, self.n_steps

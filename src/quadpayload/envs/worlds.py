@@ -91,15 +91,16 @@ class Worlds:
         self.stepper.rows[w] = world_row(run)
 
     def step(self, active: np.ndarray) -> None:
-        """Advance the ``active`` worlds (W,) bool by one control period  (on the stepper's
-        threads), their controllers evaluated at the next sample step unless the episode ended."""
+        """Advance the ``active`` worlds (W,) bool by one control period (on the stepper's
+        threads), their controllers evaluated at the next sample step unless the episode
+        ended."""
         self.stepper.step(self.steps, self.codes, active)
-        for w in np.flatnonzero(active):
-            run = self.runs[w]
-            run.step = int(self.steps[w])
-            code, quad, state = (int(v) for v in self.codes[w])
-            if code != L.ST_COMPLETED:
-                run.status = RunStatus(code, quad, state, run.step * self.scenario.sim.dt)
+
+    def status(self, w: int) -> RunStatus:
+        code, quad, state = (int(v) for v in self.codes[w])
+        if code == L.ST_COMPLETED:
+            return RunStatus()
+        return RunStatus(code, quad, state, int(self.steps[w]) * self.scenario.sim.dt)
 
     def measured(self) -> np.ndarray:
         """(W, n_plant) the plant state each world's controller measured at its last sample
@@ -113,7 +114,10 @@ class Worlds:
         return self.y[:, :self.n_plant]
 
     def result(self, w: int) -> Result:
-        return self.runs[w].result(math.nan)
+        """World ``w``'s episode so far as a run's result (its logs, its status)."""
+        run = self.runs[w]
+        run.step, run.status = int(self.steps[w]), self.status(w)
+        return run.result(math.nan)
 
     def outcomes(self, w: int) -> dict:
         """The field study's outcome measures of world ``w``'s episode so far (sim/outcomes.py);

@@ -368,6 +368,16 @@ def compiled(name: str, cacheable: bool):
     return _COMPILED[name, bool(cacheable)]
 
 
+def entry_point(name: str, cacheable: bool, args: tuple):
+    """The compiled code of entry point ``name`` for arguments of the types of ``args``, to be
+    called with such arguments without the dispatcher's type resolution of every call (about
+    70 us on a loop's bundles, as much as a control period of three quads takes): for a loop
+    stepped one control period at a time (quadpayload.envs). The same machine code as the
+    dispatcher's."""
+    dispatcher = compiled(name, cacheable)
+    return dispatcher.compile(tuple(dispatcher.typeof_pyval(a) for a in args))
+
+
 def integrator(cacheable: bool):
     """The RK4 dispatcher for a run whose parts are all ``cacheable`` (or not)."""
     return compiled("integrate_rk4", cacheable)
