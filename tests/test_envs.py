@@ -171,3 +171,12 @@ def test_the_sb3_adapter_resets_an_ended_world_at_once():
     assert venv.get_attr("num_envs") == [2, 2]
     assert len(venv.env_method("_seeds", 1, indices=[0])) == 1
     venv.close()
+
+
+def test_an_episode_ended_early_fails_on_the_study_measures():
+    env = TransportEnv(overrides=SHORT, termination={"payload_error_bound_m": 1.0})
+    env.reset()
+    _, _, terminated, _, info = env.step(np.zeros((3, 4)))
+    assert terminated and info["termination"] == "payload error beyond its bound"
+    assert info["outcomes"]["success"] is False
+    assert np.isnan(info["outcomes"]["payload_rms_m"])

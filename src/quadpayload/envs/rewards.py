@@ -1,9 +1,11 @@
 """The environments' reward and terminations (docs/learning.md, "Rewards and terminations"),
 from the true states at each control sample.
 
-reward = alive - payload |payload error| - formation mean_i |quad i's slot error|
+reward = alive + payload exp(-|payload error| / 1 m) + formation exp(-mean_i |slot error_i| / 1 m)
          - separation sum_{i<j} max(0, 1 - d_ij / d_safe) - effort mean(a^2)
          - smoothness mean((a - a_before)^2)
+
+The tracking terms are bounded bonuses, so that ending an episode early never pays.
 
 An episode terminates when the loop diverges (the run's divergence tests), a quad's centre is
 below the ground (z < -ground_tolerance_m), two quads are closer than the safety distance, or
@@ -18,6 +20,8 @@ import numpy as np
 
 from quadpayload.core import layout as L
 from quadpayload.sim.metrics import safety_distance
+
+ERROR_SCALE_M = 1.0   # the tracking bonuses' length scale [m]
 
 
 @dataclass(frozen=True)
@@ -74,7 +78,8 @@ def evaluate(plant: np.ndarray, ref: np.ndarray, a: np.ndarray, a_before: np.nda
         payload = np.zeros(plant.shape[0])
     d = pair_distances(q)
     crowding = np.maximum(0.0, 1.0 - d / d_safe).sum(axis=1) if d.shape[1] else 0.0
-    reward = (w.alive - w.payload * payload - w.formation * slot - w.separation * crowding
+    reward = (w.alive + w.payload * np.exp(-payload / ERROR_SCALE_M)
+              + w.formation * np.exp(-slot / ERROR_SCALE_M) - w.separation * crowding
               - w.effort * (a ** 2).mean(axis=(1, 2))
               - w.smoothness * ((a - a_before) ** 2).mean(axis=(1, 2)))
     why = np.full(plant.shape[0], "", dtype=object)

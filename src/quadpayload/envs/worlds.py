@@ -25,7 +25,7 @@ from quadpayload.core import layout as L
 from quadpayload.envs.stepping import Stepper, world_row
 from quadpayload.sim.assemble import assemble
 from quadpayload.sim.engine import compiled
-from quadpayload.sim.outcomes import outcomes
+from quadpayload.sim.outcomes import failed, outcomes
 from quadpayload.sim.results import Result, RunStatus
 from quadpayload.sim.simulation import Rk4Run
 
@@ -120,6 +120,9 @@ class Worlds:
         return run.result(math.nan)
 
     def outcomes(self, w: int) -> dict:
-        """The field study's outcome measures of world ``w``'s episode so far (sim/outcomes.py);
-        empty for a plant without a payload."""
-        return outcomes(self.result(w)) if self.has_payload else {}
+        """The field study's outcome measures of world ``w``'s episode (sim/outcomes.py): an
+        episode ended before ``sim.t_final`` fails as a diverged run does; empty for a plant
+        without a payload."""
+        if not self.has_payload:
+            return {}
+        return outcomes(self.result(w)) if self.steps[w] >= self.n_steps else failed()

@@ -35,12 +35,16 @@ def settle_time(time: np.ndarray, error: np.ndarray, bound: float) -> float:
     return float(time[above[-1] + 1])
 
 
+def failed() -> dict:
+    """The outcomes of a run that did not complete: no success, every measure NaN."""
+    return {"success": False, **dict.fromkeys(MEASURES, math.nan)}
+
+
 def outcomes(result) -> dict:
     """Success and every measure of :data:`MEASURES` of one run (a ``Result`` of the cable
     plant, rotor-level actuators)."""
-    nan = dict.fromkeys(MEASURES, math.nan)
     if not result.completed or result.time.size < 2:
-        return {"success": False, **nan}
+        return failed()
     t = result.time
     transient, steady = windows(float(result.scenario.sim.t_final))
     after, last = t >= transient, t >= steady
