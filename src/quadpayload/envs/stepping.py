@@ -33,7 +33,7 @@ class Stepper:
         self.cacheable = cacheable
         self.rk4 = self.evaluate = None  # the compiled code, resolved at the first step
         self.threads = max(1, min(int(threads), n_worlds))
-        self.pool = ThreadPoolExecutor(self.threads) if self.threads > 1 else None
+        self.pool = ThreadPoolExecutor(self.threads - 1) if self.threads > 1 else None
 
     def step(self, steps: np.ndarray, codes: np.ndarray, active: np.ndarray) -> None:
         """Advance each active world w from ``steps[w]`` by one control period (to ``n_steps``
@@ -47,7 +47,11 @@ class Stepper:
             return
         k = min(self.threads, ws.size)
         shares = [ws[i * ws.size // k:(i + 1) * ws.size // k] for i in range(k)]
-        list(self.pool.map(lambda share: self._share(share, steps, codes), shares))
+        # the calling thread steps the first share itself: one hand-over fewer per step
+        others = [self.pool.submit(self._share, share, steps, codes) for share in shares[1:]]
+        self._share(shares[0], steps, codes)
+        for f in others:
+            f.result()
 
     def _resolve(self, row) -> None:
         """The compiled code of the worlds' integrator and evaluation (every world of one
