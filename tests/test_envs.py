@@ -121,13 +121,19 @@ def test_make_by_module_prefix_and_after_import_quadpayload():
     import subprocess
     import sys
 
-    code = ("import gymnasium, quadpayload; e = gymnasium.make('quadpayload/Transport-v0'); "
-            "f = gymnasium.make('quadpayload.envs:quadpayload/Transport-v0'); "
-            "print(e.observation_space.shape, f.action_space.shape)")
+    for first in ("import quadpayload, gymnasium", "import gymnasium, quadpayload"):
+        code = (f"{first}; assert 'quadpayload.envs.transport' not in __import__('sys').modules;"
+                " e = gymnasium.make('quadpayload/Transport-v0');"
+                " print(e.observation_space.shape, e.action_space.shape)")
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                             timeout=300)
+        assert out.returncode == 0, out.stderr
+        assert out.stdout.strip() == "(3, 25) (3, 4)", first
+    code = ("import gymnasium; e = gymnasium.make('quadpayload.envs:quadpayload/Transport-v0');"
+            " print(e.observation_space.shape)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          timeout=300)
-    assert out.returncode == 0, out.stderr
-    assert out.stdout.strip() == "(3, 25) (3, 4)"
+    assert out.returncode == 0 and out.stdout.strip() == "(3, 25)", out.stderr
 
 
 def test_pettingzoos_parallel_api_test_passes():

@@ -54,5 +54,35 @@ def __dir__() -> list[str]:
     return sorted(set(globals()) | set(_LAZY))
 
 
-if "gymnasium" in __import__("sys").modules:  # quadpayload/Transport-v0 in its registry
+def _register_envs() -> None:
     _import_module(f"{__name__}.envs.registration").register_envs()
+
+
+class _GymnasiumHook:
+    """Registers quadpayload/Transport-v0 (quadpayload.envs) as soon as Gymnasium's registry
+    is imported, so ``import quadpayload`` never pays for Gymnasium's import itself."""
+
+    watched = "gymnasium.envs.registration"
+
+    def find_spec(self, name, path=None, target=None):
+        if name != self.watched:
+            return None
+        from importlib.machinery import PathFinder
+
+        spec = PathFinder.find_spec(name, path)
+        if spec is None or spec.loader is None:
+            return spec
+        run = spec.loader.exec_module
+
+        def exec_module(module):
+            run(module)
+            _register_envs()
+
+        spec.loader.exec_module = exec_module
+        return spec
+
+
+if "gymnasium.envs.registration" in __import__("sys").modules:
+    _register_envs()
+else:
+    __import__("sys").meta_path.insert(0, _GymnasiumHook())

@@ -7,9 +7,10 @@ ENV_ID = "quadpayload/Transport-v0"
 
 def register_envs() -> None:
     """Register the environment once (a second call keeps the first registration)."""
-    import gymnasium
+    # the registry's own module: complete even while ``import gymnasium`` is under way
+    from gymnasium.envs.registration import register, registry
 
-    if ENV_ID in gymnasium.registry:
+    if ENV_ID in registry:
         return
-    gymnasium.register(id=ENV_ID, entry_point="quadpayload.envs.transport:TransportEnv",
-                       vector_entry_point="quadpayload.envs.vector:TransportVectorEnv")
+    register(id=ENV_ID, entry_point="quadpayload.envs.transport:TransportEnv",
+             vector_entry_point="quadpayload.envs.vector:TransportVectorEnv")
