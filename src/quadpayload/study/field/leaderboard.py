@@ -40,8 +40,8 @@ import pandas as pd
 from scipy.stats import binomtest
 
 from quadpayload.sim.names import TUNED_SUFFIX, untuned
+from quadpayload.sim.outcomes import MEASURES as OUTCOME_MEASURES
 from quadpayload.study.field.intervals import RESAMPLES, median_interval, wilson_interval
-from quadpayload.study.field.outcomes import MEASURES as OUTCOME_MEASURES
 
 MEASURES = tuple(OUTCOME_MEASURES)
 CELL = ("axis", "condition")
