@@ -59,8 +59,8 @@ class Stepper:
         y, dt, log_every, loop, work, sizes, log_t, log_y, log_diag, log_idx = row
         every = self.sample_every
         self.rk4 = entry_point("integrate_rk4", self.cacheable, (
-            y, 0.0, dt, 0, every, every, log_every, loop, work, sizes, log_t, log_y, log_diag,
-            log_idx, False))
+            y, 0.0, dt, 0, every, every, 0, log_every, loop, work, sizes, log_t, log_y,
+            log_diag, log_idx, False))
         self.evaluate = entry_point("evaluate_sample", self.cacheable,
                                     (y, 0.0, dt, 0, loop, work, sizes))
 
@@ -70,7 +70,8 @@ class Stepper:
             y, dt, log_every, loop, work, sizes, log_t, log_y, log_diag, log_idx = self.rows[w]
             begin = int(steps[w])
             end = min(begin + every, n_steps)
-            code, quad, state, at = rk4(y, 0.0, dt, begin, end, every, log_every, loop, work,
+            # no control delay: environments refuse one (episodes.environment_scenario)
+            code, quad, state, at = rk4(y, 0.0, dt, begin, end, every, 0, log_every, loop, work,
                                         sizes, log_t, log_y, log_diag, log_idx, end == n_steps)
             steps[w] = at
             codes[w, 0], codes[w, 1], codes[w, 2] = code, quad, state
