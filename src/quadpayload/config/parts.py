@@ -24,6 +24,7 @@ from quadpayload.config.fields import (
     NonNegFloat,
     PositiveFloat,
     Section,
+    Vec3,
     quantity,
 )
 from quadpayload.config.sensing import (
@@ -120,9 +121,13 @@ class ReferenceConfig(Section):
 
 
 class PlantConfig(_StageChoice):
+    """The plant; the ``box`` .. ``angular_drag`` keys are the rigid payload's (plant.model:
+    rigid, docs/model.md, Rigid payload) and unused by the others."""
+
     stage = "plant"
     model: str = Field(
-        "paper", description="paper: P1, eq. 8; cable: P2, the physical cable plant")
+        "paper", description="paper: P1, eq. 8; cable: P2, the physical cable plant; rigid: "
+                             "P2's cables under a rigid-body payload")
     y_sign: Literal["rotation", "paper"] = Field(
         "rotation", description="R2: s_y = -1 (ZYX rotation) or +1 (printed)")
     omega_r: Literal["zero", "rotors"] = Field(
@@ -130,6 +135,20 @@ class PlantConfig(_StageChoice):
     force_mapping: Literal["channel", "literal"] = Field(
         "channel", description="R5 (P1): the input of the channel that controls the axis, or "
                                "the printed u2 -> F_x, u3 -> F_y")
+    box: tuple[PositiveFloat, PositiveFloat, PositiveFloat] = quantity(
+        (0.6, 0.6, 0.1), "m", "rigid: the payload box's length, width and height along its body "
+                              "x, y, z, centred on its centre of mass; its 8 corners meet the "
+                              "ground")
+    inertia: tuple[Vec3, Vec3, Vec3] | None = quantity(
+        None, "kg m^2", "rigid: the payload's inertia tensor about its centre of mass, body "
+                        "frame, symmetric positive definite; null: a solid box of payload.mass "
+                        "and plant.box")
+    attachments: list[Vec3] | None = quantity(
+        None, "m", "rigid: the cables' attachment points in the body frame, one per quad, on "
+                   "the box (|r_k| <= box_k / 2); null: the top face's corners for N = 4, else "
+                   "N points on the circle inscribed in the top face")
+    angular_drag: NonNegFloat = quantity(
+        0.01, "N m s/rad", "rigid: rotational air drag on the payload, torque -c_w Omega")
 
 
 class SensorsConfig(_StageChoice):

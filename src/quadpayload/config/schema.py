@@ -186,6 +186,10 @@ class InitialState(Section):
     quad_yaw: Angle = quantity(0.0, "rad", "initial yaw of every quad")
     payload_position: Vec3 | None = quantity(
         None, "m", "null: on the ground under the quads' centroid (P2)")
+    payload_attitude: Vec3 | None = quantity(
+        None, "rad", "rigid plant: the payload's ZYX Euler angles (roll, pitch, yaw); null: "
+                     "level, yawed so that quad 1's attachment point lies at the leader's "
+                     "azimuth formation.beta_leader")
 
 
 class Scenario(Section):

@@ -18,7 +18,7 @@ from quadpayload.core.controllers import (  # noqa: F401
     smc_known,
     smc_unknown,
 )
-from quadpayload.core.plants import cable, paper  # noqa: F401
+from quadpayload.core.plants import cable, paper, rigid  # noqa: F401
 from quadpayload.core.plugins import load_plugins
 
 # the leader's trajectories, in the order the keys and the messages list them (the default first)

@@ -9,7 +9,9 @@ Closed-loop state vector ``y`` (docs/conventions.md)::
     y[12*i : 12*i + 12]   quad i (0-based; quad 0 is the paper's leader, i = 1)
                           [x, y, z, phi, theta, psi, xdot, ydot, zdot, phidot, thetadot, psidot]
     y[12*N : n_plant]     the plant's further states (cable plant P2: payload
-                          [x, y, z, xdot, ydot, zdot])
+                          [x, y, z, xdot, ydot, zdot]; rigid plant: those, then the payload's
+                          unit quaternion [q_w, q_x, q_y, q_z], body to world, and its angular
+                          velocity in the body frame [Omega_x, Omega_y, Omega_z])
     y[n_plant : n_plant + n_z]    the controller's own states (NSMC: network weights theta_hat)
     y[n_plant + n_z : ]           the actuators' own states (rotors: 4 rotor forces per quad)
 
@@ -22,7 +24,10 @@ NX = 12
 X, Y, Z, PHI, THETA, PSI, XD, YD, ZD, PHID, THETAD, PSID = range(12)
 STATE_NAMES = ("x", "y", "z", "phi", "theta", "psi",
                "xdot", "ydot", "zdot", "phidot", "thetadot", "psidot")
-NPAY = 6  # payload states
+NPAY = 6  # payload states: position and velocity (every plant with a payload)
+NPAY_RIGID = 13     # a rigid payload's: those, its quaternion and body angular velocity
+P_QUAT = 6          # offsets in the rigid payload's block
+P_OMEGA = 10
 
 # --- reference ----------------------------------------------------------------------------------
 # one row per quad, then one for the payload (stages.Reference)

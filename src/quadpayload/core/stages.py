@@ -327,6 +327,10 @@ class Plant(Part):
                "diagnostics_kernel": ("p", "y", "u", "work", "out")}
     has_payload: ClassVar[bool] = False
     """Capability: the plant carries a payload, whose states follow the quads'."""
+    rigid_payload: ClassVar[bool] = False
+    """Capability: the payload is a rigid body: its unit quaternion and body angular velocity
+    (layout ``P_QUAT``, ``P_OMEGA``) follow its position and velocity, and its params have
+    ``attach`` (N, 3), the cables' attachment points in the body frame [m]."""
     forces_depend_on_inputs: ClassVar[bool] = False
     """Capability: the forces on the quads depend on the inputs, not on the state alone (an
     algebraic loop for a controller that uses them; nothing a load cell could measure)."""

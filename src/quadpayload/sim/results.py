@@ -136,6 +136,15 @@ class Result:
         return self.states[:, off:off + L.NPAY]
 
     @property
+    def payload_attitude(self) -> np.ndarray | None:
+        """(T, 4) the rigid payload's unit quaternion (w, x, y, z), body to world; None for a
+        run without a rigid payload (layout ``P_QUAT``)."""
+        off = L.NX * self.scenario.formation.n
+        if self.states.shape[1] < off + L.NPAY_RIGID:
+            return None
+        return self.states[:, off + L.P_QUAT:off + L.P_QUAT + 4]
+
+    @property
     def payload_position_d(self) -> np.ndarray:
         """(T, 3) desired payload position [m]: the formation's, with the smooth start from the
         payload's initial position (:func:`quadpayload.core.reference.payload_references`)."""
@@ -231,7 +240,8 @@ def to_dataset(r: Result):
 # float32, 7 significant digits, which halves the file
 FULL_PRECISION = frozenset({
     "position", "velocity", "attitude", "angular_rate", "payload_position", "payload_velocity",
-    "rotor_force", "u", "position_d", "velocity_d", "attitude_d", "payload_position_d",
+    "payload_attitude", "payload_angular_velocity", "rotor_force", "u", "position_d",
+    "velocity_d", "attitude_d", "payload_position_d",
     *(f"{kind}_{group}" for kind in ("measured", "sensor_bias")
       for group in ("position", "velocity", "attitude", "rates")),
     "measured_neighbour_offset"})
@@ -290,6 +300,16 @@ def dataset_content(r: Result) -> tuple[dict, dict, dict]:
     if payload is not None:
         data["payload_position"] = (("time", "axis"), payload[:, 0:3], {"units": "m"})
         data["payload_velocity"] = (("time", "axis"), payload[:, 3:6], {"units": "m/s"})
+    attitude = r.payload_attitude
+    if attitude is not None:
+        off = L.NX * n
+        data["payload_attitude"] = (
+            ("time", "quaternion"), attitude,
+            {"units": "1", "long_name": "payload attitude, unit quaternion body to world"})
+        data["payload_angular_velocity"] = (
+            ("time", "axis"), r.states[:, off + L.P_OMEGA:off + L.P_OMEGA + 3],
+            {"units": "rad/s", "long_name": "payload angular velocity, body frame"})
+        coords["quaternion"] = ["w", "x", "y", "z"]
     if "tension" in data:
         data["slack"] = (("time", "quad"), (r.logged("tension") <= 0.0).astype(np.int8),
                          {"long_name": "1 where the cable carries no tension"})

@@ -50,6 +50,36 @@ CableLinks = namedtuple("CableLinks", [
 CableWork = namedtuple("CableWork", ["trig", "fext", "tension", "pay_force"])
 
 
+@kernel(inline="always")
+def cable_pull(p, i, t, y, px, py, pz, vx, vy, vz):
+    """Tension of cable ``i`` (p: :data:`CableLinks`) at time ``t`` [s] between quad i (its
+    states in ``y``, layout.py) and the cable's end on the payload at ``(px, py, pz)`` [m],
+    moving at ``(vx, vy, vz)`` [m/s]: ``(taut, T, ex, ey, ez)`` with
+    ``T = max(0, k_c (d - L) + c_c d')`` [N] and ``e`` the unit vector from the quad to the
+    end, when the cable is longer than L and not broken; else ``(False, 0, 0, 0, 0)``. The one
+    tension-only cable law of the cable plant and the rigid plant."""
+    b = L.NX * i
+    dx = px - y[b + L.X]
+    dy = py - y[b + L.Y]
+    dz = pz - y[b + L.Z]
+    d = math.sqrt(dx * dx + dy * dy + dz * dz)
+    if d > p.length and t < p.broken_at[i]:
+        ex, ey, ez = dx / d, dy / d, dz / d
+        d_dot = (ex * (vx - y[b + L.XD]) + ey * (vy - y[b + L.YD])
+                 + ez * (vz - y[b + L.ZD]))
+        return True, max(0.0, p.kc * (d - p.length) + p.cc * d_dot), ex, ey, ez
+    return False, 0.0, 0.0, 0.0, 0.0
+
+
+@kernel(inline="always")
+def ground_reaction(kg, cg, mug, z, vx, vy, vz):
+    """Force [N] of the ground at z = 0 on a point in contact (its height ``z < 0`` [m], the
+    caller tests it) moving at ``(vx, vy, vz)`` [m/s]: ``(-mu_g vx, -mu_g vy,
+    max(0, -k_g z - c_g vz))``; stiffness ``kg`` [N/m], damping ``cg`` [N s/m], viscous
+    friction ``mug`` [N s/m]."""
+    return -mug * vx, -mug * vy, max(0.0, -kg * z - cg * vz)
+
+
 @kernel(forceinline=True)
 def cable_forces(t, y, p, fext, tension, payload_force):
     """Cable tensions [N], forces on the quads ``fext`` (N, 3) [N] and the total force on the
@@ -57,26 +87,14 @@ def cable_forces(t, y, p, fext, tension, payload_force):
     p: :data:`CableLinks`. A broken cable (``t >= p.broken_at[i]``) carries nothing."""
     n = fext.shape[0]
     off = L.NX * n
-    length = p.length
-    kc = p.kc
-    cc = p.cc
     px, py, pz = y[off], y[off + 1], y[off + 2]
     vx, vy, vz = y[off + 3], y[off + 4], y[off + 5]
     total_x = 0.0
     total_y = 0.0
     total_z = 0.0
     for i in range(n):
-        b = L.NX * i
-        dx = px - y[b + L.X]
-        dy = py - y[b + L.Y]
-        dz = pz - y[b + L.Z]
-        d = math.sqrt(dx * dx + dy * dy + dz * dz)
-        pull = 0.0
-        if d > length and t < p.broken_at[i]:
-            ex, ey, ez = dx / d, dy / d, dz / d
-            d_dot = (ex * (vx - y[b + L.XD]) + ey * (vy - y[b + L.YD])
-                     + ez * (vz - y[b + L.ZD]))
-            pull = max(0.0, kc * (d - length) + cc * d_dot)
+        taut, pull, ex, ey, ez = cable_pull(p, i, t, y, px, py, pz, vx, vy, vz)
+        if taut:
             fext[i, 0] = pull * ex
             fext[i, 1] = pull * ey
             fext[i, 2] = pull * ez
@@ -93,9 +111,10 @@ def cable_forces(t, y, p, fext, tension, payload_force):
     payload_force[1] = -total_y - drag * vy
     payload_force[2] = -total_z - drag * vz - p.ml * p.g
     if p.ground and pz < 0.0:
-        payload_force[2] += max(0.0, -p.kg * pz - p.cg * vz)
-        payload_force[0] -= p.mug * vx
-        payload_force[1] -= p.mug * vy
+        gx, gy, gz = ground_reaction(p.kg, p.cg, p.mug, pz, vx, vy, vz)
+        payload_force[2] += gz
+        payload_force[0] += gx
+        payload_force[1] += gy
 
 
 @kernel()
@@ -141,6 +160,20 @@ def _diagnostics(p, y, u, work, out):
         out[i, 0] = work.tension[i]
 
 
+def cable_links(s) -> CableLinks:
+    """The :data:`CableLinks` of scenario ``s``: its cables, payload, ground and cable faults."""
+    broken_at = np.full(s.formation.n, np.inf)
+    for fault in s.faults:
+        if fault.kind == "cable":
+            broken_at[fault.quad - 1] = min(broken_at[fault.quad - 1], fault.at)
+    return CableLinks(
+        length=float(s.cable.length), kc=float(s.cable.stiffness),
+        cc=float(s.cable.damping), drag=float(s.payload.drag), ground=bool(s.ground.enabled),
+        kg=float(s.ground.stiffness), cg=float(s.ground.damping),
+        mug=float(s.ground.friction), ml=float(s.payload.mass),
+        g=float(s.quadrotor.gravity), broken_at=broken_at)
+
+
 class CablePlant(Plant):
     """P2: N quadrotors and a point-mass payload on elastic, tension-only cables."""
 
@@ -154,18 +187,8 @@ class CablePlant(Plant):
 
     def params(self, scenario, context):
         s = scenario
-        broken_at = np.full(s.formation.n, np.inf)
-        for fault in s.faults:
-            if fault.kind == "cable":
-                broken_at[fault.quad - 1] = min(broken_at[fault.quad - 1], fault.at)
-        links = CableLinks(
-            length=float(s.cable.length), kc=float(s.cable.stiffness),
-            cc=float(s.cable.damping), drag=float(s.payload.drag), ground=bool(s.ground.enabled),
-            kg=float(s.ground.stiffness), cg=float(s.ground.damping),
-            mug=float(s.ground.friction), ml=float(s.payload.mass),
-            g=float(s.quadrotor.gravity), broken_at=broken_at)
         return CableParams(n=s.formation.n, quad=quad_params(s.quadrotor, s.plant),
-                           has_payload=True, cable=links, inv_ml=1.0 / s.payload.mass)
+                           has_payload=True, cable=cable_links(s), inv_ml=1.0 / s.payload.mass)
 
     def work(self, scenario, context):
         n = scenario.formation.n
