@@ -5,7 +5,8 @@ output): the screenshots, in headless Chromium driven as the browser tests drive
 - ``viewer.png``: a run's viewer (default ``cable-nsmc/view.html``) at one instant;
 - ``report_top.png``: the top of ``report.html``, as a reader first sees it;
 - ``animation_frame.png``: a still of the run's animation at the same instant;
-- every other PNG already in docs/figures: the study's figure of the same name, copied.
+- every other PNG already in docs/figures but ``crosscheck.png`` (``docs/crosscheck_figure.py``):
+  the study's figure of the same name, copied.
 
     python docs/screenshots.py RESULTS_DIR [--run cable-nsmc] [--at 3.0] [--out docs/figures]
 
@@ -64,6 +65,7 @@ def report_top(page: Page, report: Path) -> None:
 
 
 SCREENSHOTS = ("viewer.png", "report_top.png", "animation_frame.png")
+OWN_SCRIPT = ("crosscheck.png",)   # docs/crosscheck_figure.py draws it
 
 
 def copy_figures(results: Path, out: Path) -> list[Path]:
@@ -71,7 +73,7 @@ def copy_figures(results: Path, out: Path) -> list[Path]:
     copied = []
     for png in sorted(out.glob("*.png")):
         source = results / "figures" / png.name
-        if png.name in SCREENSHOTS:
+        if png.name in SCREENSHOTS + OWN_SCRIPT:
             continue
         if not source.is_file():
             raise FileNotFoundError(f"{source}: the study has no figure {png.name} for the docs")
