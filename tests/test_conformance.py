@@ -70,6 +70,7 @@ def test_unknown_kinds_are_refused_with_the_registered_ones():
 
 def test_the_geometric_controller_is_checked_on_the_plants_with_a_payload_only():
     passed = check_controller("geometric")
-    assert passed and all("on plant cable" in p for p in passed)
+    assert passed and all("on plant cable" in p or "on plant rigid" in p for p in passed)
+    assert any("on plant rigid" in p for p in passed)
     with pytest.raises(ConformanceError, match="accepts none"):
         check_controller("geometric", plants=("paper",))

@@ -15,6 +15,7 @@ from quadpayload.core.controllers import (  # noqa: F401
     nsmc,
     passive,
     pid,
+    rigid_geometric,
     smc_known,
     smc_unknown,
 )

@@ -55,6 +55,9 @@ def scenario_context(s) -> dict:
     positions at t = 0) and the azimuths ``beta`` (N,) [rad]."""
     n = s.formation.n
     _, offsets = formation_offsets(n, s.cable.length, s.formation.alpha, s.formation.beta_leader)
+    anchors = get("plant", s.plant.model).cable_anchors(s)
+    if anchors is not None:   # each quad above its cable's end, the leader's row still zero
+        offsets = offsets + (anchors[:, :2] - anchors[0, :2])
     trajectory = trajectory_params(s)
     if s.initial.quad_positions is not None:
         start = np.asarray(s.initial.quad_positions, dtype=float)
@@ -80,10 +83,16 @@ def payload_start(s, context: dict) -> np.ndarray:
 
 def payload_geometry(s) -> tuple[np.ndarray, float]:
     """The payload's constant offset from the leader: x-y (2,) [m] (eq. 6, R0b) and the drop
-    below it, ``L cos alpha`` [m] (eq. 3)."""
+    below it, ``L cos alpha`` [m] (eq. 3); for a rigid payload, of its centre of mass, whose
+    cable ends lie at the plant's ``cable_anchors``."""
     payload_offset, _ = formation_offsets(s.formation.n, s.cable.length, s.formation.alpha,
                                           s.formation.beta_leader)
-    return payload_offset, float(s.cable.length * np.cos(s.formation.alpha))
+    drop = float(s.cable.length * np.cos(s.formation.alpha))
+    anchors = get("plant", s.plant.model).cable_anchors(s)
+    if anchors is None:
+        return payload_offset, drop
+    # a rigid payload: its centre of mass, from the leader's cable end (plant.cable_anchors)
+    return payload_offset - anchors[0, :2], drop + float(anchors[0, 2])
 
 
 def payload_references(s, times: np.ndarray, start: np.ndarray | None = None) -> np.ndarray:

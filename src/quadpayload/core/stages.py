@@ -341,6 +341,12 @@ class Plant(Part):
         force mapping, R5)."""
         return False
 
+    def cable_anchors(self, scenario):
+        """Capability: the cables' ends on the payload at its design attitude, (N, 3) [m, world
+        frame, from its centre of mass], about which the formation is placed; None: every
+        cable ends at the payload's centre (a point mass, or no payload)."""
+        return None
+
     def hover_thrust(self, scenario) -> float:
         """Each quad's share of the hover load [N] (the thrust that holds the formation at its
         design equilibrium): the quad's weight and, with a payload, 1/N of the payload's."""

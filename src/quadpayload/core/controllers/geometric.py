@@ -171,17 +171,80 @@ def _desired_direction(p, t, i, cx, cy, cz):
     return qx, qy, qz, (wx - along * qx) / nv, (wy - along * qy) / nv, (wz - along * qz) / nv
 
 
-@kernel(forceinline=True)
-def _control(p, t, meas, trig, ref, z, work, plant, plant_work, u, z_rate):
-    n = p.n
+@kernel(inline="always")
+def cable_quad_inputs(p, t, i, meas, trig, ref, work, x0, y0, z0, vx0, vy0, vz0, ax, ay, az,
+                      u):
+    """Loops 3 and 4 for quad i: its cable, from the payload's end at (x0, y0, z0) [m] moving at
+    (vx0, vy0, vz0) [m/s], towards the split's force ``work.mu[i]``, with the payload end's
+    commanded acceleration (ax, ay, az) [m/s^2] fed forward; writes ``u[i]`` and
+    ``work.direction_error[i]``. The point-mass payload's end is its centre; a rigid payload's
+    is the attachment point (controllers/rigid_geometric.py)."""
     qp = p.quad
     m = qp.m
-    off = L.NX * n
-    pref = ref[n]  # the payload's desired state (stages.Reference)
-    xl = meas[off: off + 3]
-    vl = meas[off + 3: off + 6]
-    # payload loop: the commanded payload acceleration and the net cable force
-    force = work.force
+    length = p.length
+    b = L.NX * i
+    q = meas[b: b + L.NX]
+    rx, ry, rz = q[L.X] - x0, q[L.Y] - y0, q[L.Z] - z0
+    d = math.sqrt(rx * rx + ry * ry + rz * rz)
+    d = max(d, 1e-6)
+    nx, ny, nz = rx / d, ry / d, rz / d
+    wrx, wry, wrz = q[L.XD] - vx0, q[L.YD] - vy0, q[L.ZD] - vz0
+    d_dot = nx * wrx + ny * wry + nz * wrz
+    # q' = (r' - d' q) / d and the cable's angular velocity w = q x q'
+    qdx, qdy, qdz = (wrx - d_dot * nx) / d, (wry - d_dot * ny) / d, (wrz - d_dot * nz) / d
+    wx, wy, wz = ny * qdz - nz * qdy, nz * qdx - nx * qdz, nx * qdy - ny * qdx
+    mu = work.mu[i]
+    mu_norm = math.sqrt(mu[0] * mu[0] + mu[1] * mu[1] + mu[2] * mu[2])
+    if mu_norm > 1e-9:
+        cx, cy, cz = mu[0] / mu_norm, mu[1] / mu_norm, mu[2] / mu_norm
+    else:
+        cx, cy, cz = p.qd[i, 0], p.qd[i, 1], p.qd[i, 2]
+    sx, sy, sz, sdx, sdy, sdz = _desired_direction(p, t, i, cx, cy, cz)
+    work.direction_error[i] = math.acos(max(-1.0, min(1.0, nx * sx + ny * sy + nz * sz)))
+    # desired cable rate w_d = q_d x q_d'; the PD on S^2: w'_d = k_q q x q_d + k_w (w_d - w)
+    wdx, wdy, wdz = sy * sdz - sz * sdy, sz * sdx - sx * sdz, sx * sdy - sy * sdx
+    ex, ey, ez = ny * sz - nz * sy, nz * sx - nx * sz, nx * sy - ny * sx
+    alx = p.kq * ex + p.kw * (wdx - wx)
+    aly = p.kq * ey + p.kw * (wdy - wy)
+    alz = p.kq * ez + p.kw * (wdz - wz)
+    # the quad's acceleration relative to the payload: d (w' x q) - d |w|^2 q + 2 d' q'
+    # plus the radial PD towards the rest length (taut cable)
+    w2 = wx * wx + wy * wy + wz * wz
+    # the length loop: the rest length plus the stretch under the split's tension (Hooke),
+    # approached at most at SLACK_SPEED: kw (clip(kq/kw (l_d - d)) - d'), the PD
+    # kq (l_d - d) - kw d' where the clip is inactive
+    pull = max(0.0, mu[0] * nx + mu[1] * ny + mu[2] * nz)
+    v_max = SLACK_SPEED * min(1.0, max(t, 0.0) / SLACK_RAMP)
+    d_set = min(v_max, max(-v_max, p.kq / p.kw * (length + pull / p.kc - d)))
+    radial = p.kw * (d_set - d_dot) - d * w2
+    rel_x = d * (aly * nz - alz * ny) + radial * nx + 2.0 * d_dot * qdx
+    rel_y = d * (alz * nx - alx * nz) + radial * ny + 2.0 * d_dot * qdy
+    rel_z = d * (alx * ny - aly * nx) + radial * nz + 2.0 * d_dot * qdz
+    # the cable pulls the quad with -T q: the thrust carries the split's tension along the
+    # cable while it is taut (a slack cable pulls nothing)
+    taut = min(1.0, max(0.0, (d - length + SLACK_BAND) / SLACK_BAND))
+    tension = taut * pull
+    fx = m * (ax + rel_x) + tension * nx + p.quad_drag * qp.k1 * ref[i, L.R_VEL + 0]
+    fy = m * (ay + rel_y) + tension * ny + p.quad_drag * qp.k2 * ref[i, L.R_VEL + 1]
+    fz = m * (az + qp.g + rel_z) + tension * nz + p.quad_drag * qp.k3 * ref[i, L.R_VEL + 2]
+    cs = trig[i]
+    u[i, 0] = body_thrust(q, cs, fx, fy, fz, qp)
+    psi_d = ref[i, L.R_PSI]
+    er0, er1, er2 = so3_attitude_error(cs, fx, fy, fz, psi_d)
+    # eq. 1's Euler rates stand for the body rates (exact at zero roll and pitch)
+    acc_phi = -p.kR * er0 - p.kOm * q[L.PHID]
+    acc_theta = -p.kR * er1 - p.kOm * q[L.THETAD]
+    acc_psi = (ref[i, L.R_PSIDD] - p.kR * er2
+               - p.kOm * (q[L.PSID] - ref[i, L.R_PSID]))
+    u[i, 1], u[i, 2], u[i, 3] = attitude_inputs(q, cs, acc_phi, acc_theta, acc_psi, qp,
+                                                True)
+
+
+@kernel(inline="always")
+def payload_loop(p, pref, xl, vl, z, z_rate, force):
+    """Loop 1: the net cable force ``force`` (3,) [N] on the payload at ``xl`` [m] moving at
+    ``vl`` [m/s] towards its desired row ``pref`` (and the integral's rates ``z_rate``);
+    returns the payload's commanded acceleration [m/s^2], which every quad shares."""
     for a in range(3):
         acc = (pref[L.R_ACC + a] + p.kx * (pref[L.R_POS + a] - xl[a])
                + p.kv * (pref[L.R_VEL + a] - vl[a]))
@@ -190,69 +253,23 @@ def _control(p, t, meas, trig, ref, z, work, plant, plant_work, u, z_rate):
             z_rate[a] = pref[L.R_POS + a] - xl[a]
         force[a] = p.ml * acc + p.payload_drag * pref[L.R_VEL + a]
     force[2] += p.ml * p.g
-    # the payload's commanded acceleration, which every quad shares
-    ax = (force[0] - p.payload_drag * pref[L.R_VEL + 0]) / p.ml
-    ay = (force[1] - p.payload_drag * pref[L.R_VEL + 1]) / p.ml
-    az = (force[2] - p.payload_drag * pref[L.R_VEL + 2]) / p.ml - p.g
+    return ((force[0] - p.payload_drag * pref[L.R_VEL + 0]) / p.ml,
+            (force[1] - p.payload_drag * pref[L.R_VEL + 1]) / p.ml,
+            (force[2] - p.payload_drag * pref[L.R_VEL + 2]) / p.ml - p.g)
+
+
+@kernel(forceinline=True)
+def _control(p, t, meas, trig, ref, z, work, plant, plant_work, u, z_rate):
+    n = p.n
+    off = L.NX * n
+    xl = meas[off: off + 3]
+    vl = meas[off + 3: off + 6]
+    # the payload's desired state is the reference's row n (stages.Reference)
+    ax, ay, az = payload_loop(p, ref[n], xl, vl, z, z_rate, work.force)
     tension_split(work.force, p.qd, p.qd_mean_z, work.mu)
-    length = p.length
     for i in range(n):
-        b = L.NX * i
-        q = meas[b: b + L.NX]
-        rx, ry, rz = q[L.X] - xl[0], q[L.Y] - xl[1], q[L.Z] - xl[2]
-        d = math.sqrt(rx * rx + ry * ry + rz * rz)
-        d = max(d, 1e-6)
-        nx, ny, nz = rx / d, ry / d, rz / d
-        wrx, wry, wrz = q[L.XD] - vl[0], q[L.YD] - vl[1], q[L.ZD] - vl[2]
-        d_dot = nx * wrx + ny * wry + nz * wrz
-        # q' = (r' - d' q) / d and the cable's angular velocity w = q x q'
-        qdx, qdy, qdz = (wrx - d_dot * nx) / d, (wry - d_dot * ny) / d, (wrz - d_dot * nz) / d
-        wx, wy, wz = ny * qdz - nz * qdy, nz * qdx - nx * qdz, nx * qdy - ny * qdx
-        mu = work.mu[i]
-        mu_norm = math.sqrt(mu[0] * mu[0] + mu[1] * mu[1] + mu[2] * mu[2])
-        if mu_norm > 1e-9:
-            cx, cy, cz = mu[0] / mu_norm, mu[1] / mu_norm, mu[2] / mu_norm
-        else:
-            cx, cy, cz = p.qd[i, 0], p.qd[i, 1], p.qd[i, 2]
-        sx, sy, sz, sdx, sdy, sdz = _desired_direction(p, t, i, cx, cy, cz)
-        work.direction_error[i] = math.acos(max(-1.0, min(1.0, nx * sx + ny * sy + nz * sz)))
-        # desired cable rate w_d = q_d x q_d'; the PD on S^2: w'_d = k_q q x q_d + k_w (w_d - w)
-        wdx, wdy, wdz = sy * sdz - sz * sdy, sz * sdx - sx * sdz, sx * sdy - sy * sdx
-        ex, ey, ez = ny * sz - nz * sy, nz * sx - nx * sz, nx * sy - ny * sx
-        alx = p.kq * ex + p.kw * (wdx - wx)
-        aly = p.kq * ey + p.kw * (wdy - wy)
-        alz = p.kq * ez + p.kw * (wdz - wz)
-        # the quad's acceleration relative to the payload: d (w' x q) - d |w|^2 q + 2 d' q'
-        # plus the radial PD towards the rest length (taut cable)
-        w2 = wx * wx + wy * wy + wz * wz
-        # the length loop: the rest length plus the stretch under the split's tension (Hooke),
-        # approached at most at SLACK_SPEED: kw (clip(kq/kw (l_d - d)) - d'), the PD
-        # kq (l_d - d) - kw d' where the clip is inactive
-        pull = max(0.0, mu[0] * nx + mu[1] * ny + mu[2] * nz)
-        v_max = SLACK_SPEED * min(1.0, max(t, 0.0) / SLACK_RAMP)
-        d_set = min(v_max, max(-v_max, p.kq / p.kw * (length + pull / p.kc - d)))
-        radial = p.kw * (d_set - d_dot) - d * w2
-        rel_x = d * (aly * nz - alz * ny) + radial * nx + 2.0 * d_dot * qdx
-        rel_y = d * (alz * nx - alx * nz) + radial * ny + 2.0 * d_dot * qdy
-        rel_z = d * (alx * ny - aly * nx) + radial * nz + 2.0 * d_dot * qdz
-        # the cable pulls the quad with -T q: the thrust carries the split's tension along the
-        # cable while it is taut (a slack cable pulls nothing)
-        taut = min(1.0, max(0.0, (d - length + SLACK_BAND) / SLACK_BAND))
-        tension = taut * pull
-        fx = m * (ax + rel_x) + tension * nx + p.quad_drag * qp.k1 * ref[i, L.R_VEL + 0]
-        fy = m * (ay + rel_y) + tension * ny + p.quad_drag * qp.k2 * ref[i, L.R_VEL + 1]
-        fz = m * (az + qp.g + rel_z) + tension * nz + p.quad_drag * qp.k3 * ref[i, L.R_VEL + 2]
-        cs = trig[i]
-        u[i, 0] = body_thrust(q, cs, fx, fy, fz, qp)
-        psi_d = ref[i, L.R_PSI]
-        er0, er1, er2 = so3_attitude_error(cs, fx, fy, fz, psi_d)
-        # eq. 1's Euler rates stand for the body rates (exact at zero roll and pitch)
-        acc_phi = -p.kR * er0 - p.kOm * q[L.PHID]
-        acc_theta = -p.kR * er1 - p.kOm * q[L.THETAD]
-        acc_psi = (ref[i, L.R_PSIDD] - p.kR * er2
-                   - p.kOm * (q[L.PSID] - ref[i, L.R_PSID]))
-        u[i, 1], u[i, 2], u[i, 3] = attitude_inputs(q, cs, acc_phi, acc_theta, acc_psi, qp,
-                                                    True)
+        cable_quad_inputs(p, t, i, meas, trig, ref, work, xl[0], xl[1], xl[2], vl[0], vl[1],
+                          vl[2], ax, ay, az, u)
     if p.integral and p.anti_windup:
         for i in range(n):
             if rotor_command_saturated(u[i], p):

@@ -247,15 +247,22 @@ def euler_quaternion(phi: float, theta: float, psi: float) -> np.ndarray:
                      cy * sp * cr + sy * cp * sr, sy * cp * cr - cy * sp * sr])
 
 
+def design_attitude(scenario) -> np.ndarray:
+    """(4,) the payload's design quaternion: level, yawed so that quad 1's attachment point lies
+    at the leader's azimuth beta_L^d (the formation is placed about the attachment points at
+    this attitude, and the rigid geometric controller holds it)."""
+    r0 = attachment_points(scenario)[0]
+    yaw = 0.0 if math.hypot(r0[0], r0[1]) == 0.0 else math.atan2(r0[1], r0[0])
+    return euler_quaternion(0.0, 0.0, float(scenario.formation.beta_leader) - yaw)
+
+
 def initial_attitude(scenario) -> np.ndarray:
-    """(4,) the payload's initial quaternion: ``initial.payload_attitude`` or, where null,
-    level and yawed so that quad 1's attachment point lies at the azimuth beta_L^d."""
+    """(4,) the payload's initial quaternion: ``initial.payload_attitude`` or, where null, the
+    design attitude (:func:`design_attitude`)."""
     s = scenario
     if s.initial.payload_attitude is not None:
         return euler_quaternion(*s.initial.payload_attitude)
-    r0 = attachment_points(s)[0]
-    yaw = 0.0 if math.hypot(r0[0], r0[1]) == 0.0 else math.atan2(r0[1], r0[0])
-    return euler_quaternion(0.0, 0.0, float(s.formation.beta_leader) - yaw)
+    return design_attitude(s)
 
 
 def rotations(quaternions: np.ndarray) -> np.ndarray:
@@ -307,6 +314,10 @@ class RigidPlant(Plant):
 
     def check_scenario(self, scenario):
         _check_body(scenario)
+
+    def cable_anchors(self, scenario):
+        """The attachment points at the design attitude, R_d r_i (N, 3) [m, world frame]."""
+        return attachment_points(scenario) @ rotations(design_attitude(scenario))[0].T
 
     def params(self, scenario, context):
         s = scenario
