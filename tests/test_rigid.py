@@ -218,3 +218,54 @@ def test_rigid_payload_agrees_with_mujoco_replaying_its_inputs():
     # the cables by its own impedance, not by the T / k_c = 1.4 mm of the cable law)
     assert c.position_error.max() < 3e-3, c.position_error.max()
     assert np.degrees(c.attitude_error.max()) < 0.1, np.degrees(c.attitude_error.max())
+
+
+def test_rigid_geometric_needs_a_rigid_payload_and_the_formation_sits_about_the_corners():
+    with pytest.raises(ValueError) as info:
+        load_scenario("rigid-geometric", {"plant.model": "cable"})
+    assert "rigid_geometric" in str(info.value) and "plant.model: rigid" in str(info.value)
+    from quadpayload.core.reference import scenario_context
+
+    s = load_scenario("rigid-geometric")
+    c = load_scenario("rigid-geometric", {"plant.model": "cable",
+                                          "controller.kind": "geometric"})
+    # each quad sits its corner's offset further out than on the point-mass formation
+    grow = np.linalg.norm(scenario_context(s)["offsets"] - scenario_context(c)["offsets"],
+                          axis=1)
+    np.testing.assert_allclose(grow[1:], [0.6, 0.6 * math.sqrt(2), 0.6], atol=1e-12)
+
+
+@pytest.mark.slow
+def test_rigid_geometric_carries_the_box_along_the_ramp():
+    from quadpayload.core.plants.rigid import rotations
+    from quadpayload.sim.metrics import safety_distance
+
+    s = load_scenario("rigid-geometric", {"sim.t_final": 30.0})
+    r = simulate(s)
+    assert r.completed, r.message
+    late = r.time >= 15.0
+    err = np.linalg.norm(r.payload_position_d - r.payload_states[:, 0:3], axis=1)[late]
+    tilt = np.degrees(np.arccos(rotations(r.payload_attitude)[late, 2, 2]))
+    q = r.quad_states[late, :, 0:3]
+    closest = min(np.linalg.norm(q[:, i] - q[:, j], axis=1).min()
+                  for i in range(4) for j in range(i + 1, 4))
+    # docs/baselines.md: ~5 cm RMS after the transient, the box within 15 deg of level
+    assert np.sqrt((err ** 2).mean()) < 0.1
+    assert tilt.max() < 15.0
+    assert closest > safety_distance(s.quadrotor.arm_length)
+
+
+def test_payload_attitude_metrics_of_a_known_tilt_and_yaw():
+    from quadpayload.core.plants.rigid import euler_quaternion
+    from quadpayload.sim.metrics import payload_attitude_metrics
+
+    # a box rolled by 0.1 rad and yawed by 0.2 rad from a level design attitude
+    rot = rotations(np.array([euler_quaternion(0.1, 0.0, 0.2)] * 5))
+    out = payload_attitude_metrics(rot, np.eye(3), np.ones(5, dtype=bool),
+                                   np.full((5, 4), 2.5))
+    assert out["tilt_rms_after_transient_deg"] == pytest.approx(math.degrees(0.1))
+    # the angle of Rz(0.2) Rx(0.1): cos(theta) = (tr - 1) / 2
+    tr = math.cos(0.2) + math.cos(0.2) * math.cos(0.1) + math.cos(0.1)
+    expect = math.degrees(math.acos(0.5 * (tr - 1.0)))
+    assert out["attitude_error_max_after_transient_deg"] == pytest.approx(expect)
+    assert out["tension_mean_after_transient_n"] == [2.5] * 4

@@ -358,6 +358,8 @@ def compute_metrics(time: np.ndarray, position: np.ndarray, position_error: np.n
                     rotor_saturated: np.ndarray | None = None,
                     commanded: np.ndarray | None = None, rotor_demand: np.ndarray | None = None,
                     f_max: float | None = None, actuators: str = "ideal",
+                    payload_rotation: np.ndarray | None = None,
+                    payload_rotation_d: np.ndarray | None = None,
                     safety: float = 0.0, status: str = "completed",
                     message: str = "completed", steady_window: float = 20.0,
                     transient: float = 20.0, hf_cutoff: float = 5.0) -> dict:
@@ -379,6 +381,9 @@ def compute_metrics(time: np.ndarray, position: np.ndarray, position_error: np.n
         [N] eq. 2 needs for them, with ``f_max`` [N] one rotor's limit and ``actuators`` the
         run's actuator model: each quad and the ``feasibility`` block get
         :func:`feasibility_arrays` (None: no feasibility figures).
+    payload_rotation : (T, 3, 3) array, a rigid payload's attitude R (body to world), with
+        ``payload_rotation_d`` (3, 3) its desired attitude: the ``payload_attitude`` block
+        (:func:`payload_attitude_metrics`).
     safety : m, the safety distance between two quads (:func:`safety_distance`) that the
         ``settling`` block judges a completed run by (0: distance not judged).
     status, message : the run's status word (``completed`` / ``diverged``) and its one line.
@@ -436,6 +441,28 @@ def compute_metrics(time: np.ndarray, position: np.ndarray, position_error: np.n
         out["max_tension_n"] = None if tension is None else float(tension.max())
         if payload_position_d is not None:
             out["payload"] = payload_metrics(payload_position_d - payload_position, steady)
+    if payload_rotation is not None and payload_rotation_d is not None:
+        out["payload_attitude"] = payload_attitude_metrics(payload_rotation, payload_rotation_d,
+                                                           after, tension)
+    return out
+
+
+def payload_attitude_metrics(rotation: np.ndarray, rotation_d: np.ndarray, after: np.ndarray,
+                             tension: np.ndarray | None) -> dict:
+    """A rigid payload's attitude after the transient (mask ``after`` (T,)): its tilt, the
+    angle between its body z axis and the vertical, arccos R_33 [deg], and its attitude error,
+    the angle of R_d^T R, arccos((tr(R_d^T R) - 1) / 2) [deg] (RMS and max), with each cable's
+    mean and peak tension [N] after the transient (``tension`` (T, N), or None)."""
+    tilt = np.degrees(np.arccos(np.clip(rotation[after, 2, 2], -1.0, 1.0)))
+    trace = np.einsum("ij,tij->t", rotation_d, rotation[after])
+    error = np.degrees(np.arccos(np.clip(0.5 * (trace - 1.0), -1.0, 1.0)))
+    out = {"tilt_rms_after_transient_deg": float(rms(tilt)),
+           "tilt_max_after_transient_deg": float(tilt.max()),
+           "attitude_error_rms_after_transient_deg": float(rms(error)),
+           "attitude_error_max_after_transient_deg": float(error.max())}
+    if tension is not None:
+        out["tension_mean_after_transient_n"] = tension[after].mean(axis=0).tolist()
+        out["tension_max_after_transient_n"] = tension[after].max(axis=0).tolist()
     return out
 
 

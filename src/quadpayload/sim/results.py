@@ -172,6 +172,7 @@ class Result:
         logged = {d.name for d, _ in self.columns}
         rotors = {"rotor_force", "rotor_saturated"} <= logged
         commanded, demand, f_max = self.rotor_demand()
+        rotation, rotation_d = self.payload_rotations()
         metrics = compute_metrics(
             self.time, self.quad_states[:, :, 0:3], self.position_error, self.logged("u"),
             payload_position=None if payload is None else payload[:, 0:3],
@@ -181,11 +182,22 @@ class Result:
             rotor_saturated=self.logged("rotor_saturated") if rotors else None,
             commanded=commanded, rotor_demand=demand, f_max=f_max,
             actuators=self.scenario.actuators.model,
+            payload_rotation=rotation, payload_rotation_d=rotation_d,
             safety=safety_distance(self.scenario.quadrotor.arm_length),
             status=self.status_word, message=self.message)
         if self.scenario.faults:
             metrics["faults"] = self.faults
         return metrics
+
+    def payload_rotations(self) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """A rigid payload's attitudes R (T, 3, 3) and its design attitude R_d (3, 3)
+        (plants/rigid.py); (None, None) without one."""
+        if self.payload_attitude is None:
+            return None, None
+        from quadpayload.core.plants.rigid import design_attitude, rotations
+
+        return (rotations(self.payload_attitude),
+                rotations(design_attitude(self.scenario))[0])
 
     def rotor_demand(self) -> tuple[np.ndarray, np.ndarray, float]:
         """What the controller asked for: its inputs (T, N, 4) (``u_cmd`` where the actuators
