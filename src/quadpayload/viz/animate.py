@@ -137,14 +137,18 @@ class _Drawing:
                                     label="desired")
         out["quads"] = ax.scatter(np.zeros(n), np.zeros(n), s=30, c=colors, zorder=4,
                                   animated=True, label="quads")
-        out["payload"] = out["payload_d"] = None
+        out["payload"] = out["payload_d"] = out["body"] = None
+        if s.rigid:   # the rigid payload's outline through its attachment points
+            out["body"], = ax.plot([], [], color=PAYLOAD_COLOR, lw=1.2, marker=".",
+                                   animated=True)
         if s.payload is not None:
             out["payload_d"] = ax.scatter([0.0], [0.0], s=50, marker="s", facecolors="none",
                                           edgecolors=PAYLOAD_COLOR, animated=True)
             out["payload"] = ax.scatter([0.0], [0.0], s=36, marker="s", c=PAYLOAD_COLOR,
                                         zorder=4, animated=True)
         out["all"] = ([out["polygon"], *out["trails"], *out["cables"], out["desired"],
-                       out["quads"]] + [a for a in (out["payload_d"], out["payload"]) if a])
+                       out["quads"]]
+                      + [a for a in (out["payload_d"], out["payload"], out["body"]) if a])
         return out
 
     def _update(self, i: int) -> None:
@@ -161,9 +165,12 @@ class _Drawing:
             if p["payload"] is not None:
                 p["payload"].set_offsets(s.payload[i][None, (a, b)])
                 p["payload_d"].set_offsets(s.payload_d[i][None, (a, b)])
+            if p["body"] is not None:
+                ring = np.vstack([s.anchors[i], s.anchors[i][:1]])
+                p["body"].set_data(ring[:, a], ring[:, b])
             for k, line in enumerate(p["cables"]):
-                line.set_data([s.quads[i, k, a], s.payload[i, a]],
-                              [s.quads[i, k, b], s.payload[i, b]])
+                end = s.cable_end(i, k)
+                line.set_data([s.quads[i, k, a], end[a]], [s.quads[i, k, b], end[b]])
                 line.set_color(self.cmap(self.norm(s.tension[i, k])))
                 line.set_linestyle(SLACK_STYLE if s.slack[i, k] else "-")
         self.ground.set_ydata([-s.origin[i, 2]] * 2)

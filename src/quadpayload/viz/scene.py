@@ -33,6 +33,9 @@ class Scene:
     u : (T, N, 4), the inputs u1..u4 (N, N, N, N m)
     static_tension : N, the tension of each cable at hover, m_L g / (N cos alpha), or None
     name, plant, controller : the run's scenario name, plant and controller kind
+    anchors : (T, N, 3) m, each cable's end on the payload: its centre for a point mass, the
+        attachment points x_0 + R r_i of a rigid payload; None without a payload
+    rigid : whether the payload is a rigid body (its anchors outline it)
     """
 
     time: np.ndarray
@@ -49,6 +52,12 @@ class Scene:
     name: str
     plant: str
     controller: str
+    anchors: np.ndarray | None = None
+    rigid: bool = False
+
+    def cable_end(self, i: int, k: int) -> np.ndarray:
+        """(3,) m, cable ``k``'s end on the payload at sample ``i``."""
+        return self.payload[i] if self.anchors is None else self.anchors[i, k]
 
     @property
     def n(self) -> int:
@@ -79,6 +88,26 @@ def _static_tension(ds) -> float | None:
     return s.payload.mass * s.quadrotor.gravity / (s.formation.n * math.cos(s.formation.alpha))
 
 
+def _anchors(ds, payload: np.ndarray | None, n: int) -> tuple[np.ndarray | None, bool]:
+    """Each cable's end on the payload (T, N, 3) [m, world] and whether it is a rigid body:
+    the attachment points x_0 + R r_i of the run's scenario (plants/rigid.py) where the dataset
+    has the payload's attitude, else the payload's centre."""
+    if payload is None:
+        return None, False
+    centre = np.repeat(payload[:, None, :], n, axis=1)
+    if "payload_attitude" not in ds or "scenario" not in ds.attrs:
+        return centre, False
+    from quadpayload.config.scenario import scenario_from_yaml
+    from quadpayload.core.plants.rigid import attachment_points, rotations
+
+    try:
+        s = scenario_from_yaml(ds.attrs["scenario"])
+    except Exception:   # a result written by another version: the cables end at the centre
+        return centre, False
+    rot = rotations(np.asarray(ds["payload_attitude"].values, dtype=float))
+    return centre + np.einsum("tij,kj->tki", rot, attachment_points(s)), True
+
+
 def run_scene(ds) -> Scene:
     """The :class:`Scene` of a result dataset (``quadpayload.sim.store.load_result``)."""
     position = _values(ds, "position")
@@ -87,6 +116,7 @@ def run_scene(ds) -> Scene:
     payload = _values(ds, "payload_position")
     payload_d = _values(ds, "payload_position_d")
     slack = ds["slack"].values.astype(bool) if "slack" in ds else None
+    anchors, rigid = _anchors(ds, payload, position.shape[1])
     return Scene(
         time=np.asarray(ds["time"].values, dtype=float), origin=origin,
         quads=position - origin[:, None, :], desired=position_d - origin[:, None, :],
@@ -95,7 +125,8 @@ def run_scene(ds) -> Scene:
         tension=_values(ds, "tension"), slack=slack,
         error=np.linalg.norm(_values(ds, "position_error"), axis=-1), u=_values(ds, "u"),
         static_tension=_static_tension(ds), name=str(ds.attrs.get("scenario_name", "run")),
-        plant=str(ds.attrs.get("plant", "")), controller=str(ds.attrs.get("controller", "")))
+        plant=str(ds.attrs.get("plant", "")), controller=str(ds.attrs.get("controller", "")),
+        anchors=None if anchors is None else anchors - origin[:, None, :], rigid=rigid)
 
 
 def frame_indices(time: np.ndarray, *, start: float = 0.0, end: float | None = None,

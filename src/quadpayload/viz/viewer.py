@@ -116,7 +116,7 @@ def _cable(s: Scene, i: int, k: int, top: float, cmap) -> dict:
     colour = _hex(cmap(min(max(tension / top, 0.0), 1.0))) if np.isfinite(tension) \
         else "#999999"
     note = f"cable {k + 1}: {tension:.2f} N" + (" (slack)" if s.slack[i, k] else "")
-    return {**_xyz(np.stack([s.quads[i, k], s.payload[i]])), "hovertext": note,
+    return {**_xyz(np.stack([s.quads[i, k], s.cable_end(i, k)])), "hovertext": note,
             "line": {"color": colour, "width": 5,
                      "dash": "dash" if s.slack[i, k] else "solid"}}
 
