@@ -22,7 +22,7 @@ from quadpayload.core.trajectories.ramp import RampLeader
 SHIPPED = ["cable-geometric", "cable-nsmc", "cable-nsmc-tilt", "cable-pid", "cable-smc-known",
            "cable-smc-unknown", "cable-smc-unknown-integral", "field-nsmc", "field-smc-known",
            "field-smc-unknown", "paper-nsmc", "paper-smc-known", "paper-smc-unknown",
-           "paper-smc-unknown-st"]
+           "paper-smc-unknown-st", "rigid-geometric", "rigid-nsmc-tilt"]
 
 # (overrides on paper-smc-known, substrings the message must contain)
 REFUSED = {
