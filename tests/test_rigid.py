@@ -269,3 +269,13 @@ def test_payload_attitude_metrics_of_a_known_tilt_and_yaw():
     expect = math.degrees(math.acos(0.5 * (tr - 1.0)))
     assert out["attitude_error_max_after_transient_deg"] == pytest.approx(expect)
     assert out["tension_mean_after_transient_n"] == [2.5] * 4
+
+
+def test_a_diverged_rigid_payload_state_is_named():
+    from quadpayload.sim.results import RunStatus
+
+    status = RunStatus(L.ST_NONFINITE, -1, L.P_QUAT + 2, 1.5)
+    assert "payload, state q_y" in status.message(True, 0, L.NPAY_RIGID)
+    # after the rigid payload's 13 states: the controller's
+    assert "controller state 0" in RunStatus(L.ST_NONFINITE, -1, 13, 1.5).message(
+        True, 3, L.NPAY_RIGID)

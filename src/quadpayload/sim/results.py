@@ -24,6 +24,11 @@ from quadpayload.sim.store import (
 _Ratio = namedtuple("_Ratio", "b_over_d")   # what eq. 2's inverse reads of the frame
 
 
+# the payload's states (layout.py): a point mass's six, then a rigid body's quaternion and rates
+PAYLOAD_STATE_NAMES = ("x", "y", "z", "xdot", "ydot", "zdot", "q_w", "q_x", "q_y", "q_z",
+                       "omega_x", "omega_y", "omega_z")
+
+
 @dataclass
 class RunStatus:
     code: int = L.ST_COMPLETED
@@ -35,9 +40,10 @@ class RunStatus:
     def completed(self) -> bool:
         return self.code == L.ST_COMPLETED
 
-    def message(self, has_payload: bool, n_z: int = -1) -> str:
+    def message(self, has_payload: bool, n_z: int = -1, n_pay: int = L.NPAY) -> str:
         """One line: what diverged, where (quad, state), when; ``n_z`` (the controller's
-        states; -1: unknown) tells the actuators' states, which follow, from the controller's."""
+        states; -1: unknown) tells the actuators' states, which follow, from the controller's;
+        ``n_pay``: the payload's states (a rigid payload's are 13)."""
         if self.completed:
             return "completed"
         what = L.STATUS_NAMES[self.code]
@@ -47,10 +53,10 @@ class RunStatus:
             where = f"quad {self.quad + 1}, state {L.STATE_NAMES[self.state]}"
         elif self.code == L.ST_POSITION:
             where = f"payload, state {'xyz'[self.state]}"
-        elif has_payload and 0 <= self.state < L.NPAY:
-            where = f"payload, state {('x', 'y', 'z', 'xdot', 'ydot', 'zdot')[self.state]}"
+        elif has_payload and 0 <= self.state < n_pay:
+            where = f"payload, state {PAYLOAD_STATE_NAMES[self.state]}"
         else:
-            k = self.state - (L.NPAY if has_payload else 0)
+            k = self.state - (n_pay if has_payload else 0)
             where = (f"actuator state {k - n_z}" if 0 <= n_z <= k
                      else f"controller state {k}")
         return f"{what}: {where}, at t = {self.time:.4f} s"
@@ -94,7 +100,8 @@ class Result:
 
     @property
     def message(self) -> str:
-        return self.status.message(self.has_payload, self.theta_final.size)
+        return self.status.message(self.has_payload, self.theta_final.size,
+                                   self.states.shape[1] - L.NX * self.scenario.formation.n)
 
     def logged(self, name: str) -> np.ndarray:
         """The logged per-quad quantity ``name`` (T, N) or (T, N, width), e.g. ``"u"``,
