@@ -253,7 +253,7 @@ def test_key_records_read_the_constraints_and_units():
     assert lam.bounds == ((">", 0.0), ("<=", 100.0)) and lam.unit == "1/s"
     yaw = by_key[("leader.yaw", "circle")]     # Angle: within one turn either way
     assert yaw.bounds == ((">=", -2 * 3.141592653589793), ("<=", 2 * 3.141592653589793))
-    assert by_key[("plant.model", None)].choices == ("paper", "cable")
+    assert by_key[("plant.model", None)].choices == ("paper", "cable", "rigid")
     assert by_key[("leader.points[].t", "waypoints")].required
     assert ("controller.k_n", "smc_known") not in by_key
 

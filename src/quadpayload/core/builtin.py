@@ -10,6 +10,11 @@ from quadpayload.core import (
     sensors,  # noqa: F401
 )
 from quadpayload.core.actuators import ideal, rotors  # noqa: F401
+
+# isort: off
+# the plants before the controllers (some import a plant), in the order the keys list them
+from quadpayload.core.plants import paper, cable, rigid  # noqa: F401
+# isort: on
 from quadpayload.core.controllers import (  # noqa: F401
     geometric,
     nsmc,
@@ -19,7 +24,6 @@ from quadpayload.core.controllers import (  # noqa: F401
     smc_known,
     smc_unknown,
 )
-from quadpayload.core.plants import cable, paper, rigid  # noqa: F401
 from quadpayload.core.plugins import load_plugins
 
 # the leader's trajectories, in the order the keys and the messages list them (the default first)
