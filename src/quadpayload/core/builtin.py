@@ -10,15 +10,20 @@ from quadpayload.core import (
     sensors,  # noqa: F401
 )
 from quadpayload.core.actuators import ideal, rotors  # noqa: F401
+
+# isort: off
+# the plants before the controllers (some import a plant), in the order the keys list them
+from quadpayload.core.plants import paper, cable, rigid  # noqa: F401
+# isort: on
 from quadpayload.core.controllers import (  # noqa: F401
     geometric,
     nsmc,
     passive,
     pid,
+    rigid_geometric,
     smc_known,
     smc_unknown,
 )
-from quadpayload.core.plants import cable, paper  # noqa: F401
 from quadpayload.core.plugins import load_plugins
 
 # the leader's trajectories, in the order the keys and the messages list them (the default first)

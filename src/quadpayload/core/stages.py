@@ -357,6 +357,10 @@ class Plant(Part):
                "diagnostics_kernel": ("p", "y", "u", "work", "out")}
     has_payload: ClassVar[bool] = False
     """Capability: the plant carries a payload, whose states follow the quads'."""
+    rigid_payload: ClassVar[bool] = False
+    """Capability: the payload is a rigid body: its unit quaternion and body angular velocity
+    (layout ``P_QUAT``, ``P_OMEGA``) follow its position and velocity, and its params have
+    ``attach`` (N, 3), the cables' attachment points in the body frame [m]."""
     forces_depend_on_inputs: ClassVar[bool] = False
     """Capability: the forces on the quads depend on the inputs, not on the state alone (an
     algebraic loop for a controller that uses them; nothing a load cell could measure)."""
@@ -366,6 +370,12 @@ class Plant(Part):
         so a controller that solves the algebraic loop solves one dense system (P1's printed
         force mapping, R5)."""
         return False
+
+    def cable_anchors(self, scenario):
+        """Capability: the cables' ends on the payload at its design attitude, (N, 3) [m, world
+        frame, from its centre of mass], about which the formation is placed; None: every
+        cable ends at the payload's centre (a point mass, or no payload)."""
+        return None
 
     def hover_thrust(self, scenario) -> float:
         """Each quad's share of the hover load [N] (the thrust that holds the formation at its

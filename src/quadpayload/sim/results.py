@@ -24,6 +24,11 @@ from quadpayload.sim.store import (
 _Ratio = namedtuple("_Ratio", "b_over_d")   # what eq. 2's inverse reads of the frame
 
 
+# the payload's states (layout.py): a point mass's six, then a rigid body's quaternion and rates
+PAYLOAD_STATE_NAMES = ("x", "y", "z", "xdot", "ydot", "zdot", "q_w", "q_x", "q_y", "q_z",
+                       "omega_x", "omega_y", "omega_z")
+
+
 @dataclass
 class RunStatus:
     code: int = L.ST_COMPLETED
@@ -35,9 +40,10 @@ class RunStatus:
     def completed(self) -> bool:
         return self.code == L.ST_COMPLETED
 
-    def message(self, has_payload: bool, n_z: int = -1) -> str:
+    def message(self, has_payload: bool, n_z: int = -1, n_pay: int = L.NPAY) -> str:
         """One line: what diverged, where (quad, state), when; ``n_z`` (the controller's
-        states; -1: unknown) tells the actuators' states, which follow, from the controller's."""
+        states; -1: unknown) tells the actuators' states, which follow, from the controller's;
+        ``n_pay``: the payload's states (a rigid payload's are 13)."""
         if self.completed:
             return "completed"
         what = L.STATUS_NAMES[self.code]
@@ -47,10 +53,10 @@ class RunStatus:
             where = f"quad {self.quad + 1}, state {L.STATE_NAMES[self.state]}"
         elif self.code == L.ST_POSITION:
             where = f"payload, state {'xyz'[self.state]}"
-        elif has_payload and 0 <= self.state < L.NPAY:
-            where = f"payload, state {('x', 'y', 'z', 'xdot', 'ydot', 'zdot')[self.state]}"
+        elif has_payload and 0 <= self.state < n_pay:
+            where = f"payload, state {PAYLOAD_STATE_NAMES[self.state]}"
         else:
-            k = self.state - (L.NPAY if has_payload else 0)
+            k = self.state - (n_pay if has_payload else 0)
             where = (f"actuator state {k - n_z}" if 0 <= n_z <= k
                      else f"controller state {k}")
         return f"{what}: {where}, at t = {self.time:.4f} s"
@@ -94,7 +100,8 @@ class Result:
 
     @property
     def message(self) -> str:
-        return self.status.message(self.has_payload, self.theta_final.size)
+        return self.status.message(self.has_payload, self.theta_final.size,
+                                   self.states.shape[1] - L.NX * self.scenario.formation.n)
 
     def logged(self, name: str) -> np.ndarray:
         """The logged per-quad quantity ``name`` (T, N) or (T, N, width), e.g. ``"u"``,
@@ -136,6 +143,15 @@ class Result:
         return self.states[:, off:off + L.NPAY]
 
     @property
+    def payload_attitude(self) -> np.ndarray | None:
+        """(T, 4) the rigid payload's unit quaternion (w, x, y, z), body to world; None for a
+        run without a rigid payload (layout ``P_QUAT``)."""
+        off = L.NX * self.scenario.formation.n
+        if self.states.shape[1] < off + L.NPAY_RIGID:
+            return None
+        return self.states[:, off + L.P_QUAT:off + L.P_QUAT + 4]
+
+    @property
     def payload_position_d(self) -> np.ndarray:
         """(T, 3) desired payload position [m]: the formation's, with the smooth start from the
         payload's initial position (:func:`quadpayload.core.reference.payload_references`)."""
@@ -163,6 +179,7 @@ class Result:
         logged = {d.name for d, _ in self.columns}
         rotors = {"rotor_force", "rotor_saturated"} <= logged
         commanded, demand, f_max = self.rotor_demand()
+        rotation, rotation_d = self.payload_rotations()
         metrics = compute_metrics(
             self.time, self.quad_states[:, :, 0:3], self.position_error, self.logged("u"),
             payload_position=None if payload is None else payload[:, 0:3],
@@ -172,12 +189,23 @@ class Result:
             rotor_saturated=self.logged("rotor_saturated") if rotors else None,
             commanded=commanded, rotor_demand=demand, f_max=f_max,
             actuators=self.scenario.actuators.model,
+            payload_rotation=rotation, payload_rotation_d=rotation_d,
             safety=safety_distance(self.scenario.quadrotor.arm_length),
             status=self.status_word, message=self.message)
         metrics["control"] = control_block(self.scenario.sim)
         if self.scenario.faults:
             metrics["faults"] = self.faults
         return metrics
+
+    def payload_rotations(self) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """A rigid payload's attitudes R (T, 3, 3) and its design attitude R_d (3, 3)
+        (plants/rigid.py); (None, None) without one."""
+        if self.payload_attitude is None:
+            return None, None
+        from quadpayload.core.plants.rigid import design_attitude, rotations
+
+        return (rotations(self.payload_attitude),
+                rotations(design_attitude(self.scenario))[0])
 
     def rotor_demand(self) -> tuple[np.ndarray, np.ndarray, float]:
         """What the controller asked for: its inputs (T, N, 4) (``u_cmd`` where the actuators
@@ -240,7 +268,8 @@ def to_dataset(r: Result):
 # float32, 7 significant digits, which halves the file
 FULL_PRECISION = frozenset({
     "position", "velocity", "attitude", "angular_rate", "payload_position", "payload_velocity",
-    "rotor_force", "u", "position_d", "velocity_d", "attitude_d", "payload_position_d",
+    "payload_attitude", "payload_angular_velocity", "rotor_force", "u", "position_d",
+    "velocity_d", "attitude_d", "payload_position_d",
     *(f"{kind}_{group}" for kind in ("measured", "sensor_bias")
       for group in ("position", "velocity", "attitude", "rates")),
     "measured_neighbour_offset"})
@@ -299,6 +328,16 @@ def dataset_content(r: Result) -> tuple[dict, dict, dict]:
     if payload is not None:
         data["payload_position"] = (("time", "axis"), payload[:, 0:3], {"units": "m"})
         data["payload_velocity"] = (("time", "axis"), payload[:, 3:6], {"units": "m/s"})
+    attitude = r.payload_attitude
+    if attitude is not None:
+        off = L.NX * n
+        data["payload_attitude"] = (
+            ("time", "quaternion"), attitude,
+            {"units": "1", "long_name": "payload attitude, unit quaternion body to world"})
+        data["payload_angular_velocity"] = (
+            ("time", "axis"), r.states[:, off + L.P_OMEGA:off + L.P_OMEGA + 3],
+            {"units": "rad/s", "long_name": "payload angular velocity, body frame"})
+        coords["quaternion"] = ["w", "x", "y", "z"]
     if "tension" in data:
         data["slack"] = (("time", "quad"), (r.logged("tension") <= 0.0).astype(np.int8),
                          {"long_name": "1 where the cable carries no tension"})
