@@ -16,7 +16,7 @@ from typing import Any
 import pandas as pd
 
 from quadpayload.sim.lock import folder_lock
-from quadpayload.study.field.outcomes import outcomes
+from quadpayload.sim.outcomes import outcomes
 from quadpayload.study.stress.bisection import Search
 from quadpayload.study.stress.plan import StressPlan, StressRound
 from quadpayload.sweep.execute import run_chunks, simulate_rows
@@ -28,7 +28,7 @@ COLUMNS = ["run_id", "controller", "condition", "level", "draw", "seed", "status
 def run_stress_chunk(job: StressRound, run_ids: list[int], threads: int | None = None
                      ) -> pd.DataFrame:
     """Simulate runs ``run_ids`` of round ``job`` on the batch kernel; one row each (success by
-    the field study's criterion, ``study.field.outcomes``)."""
+    the field study's criterion, ``sim.outcomes``)."""
     rows, where = [], []
     for k in run_ids:
         controller, condition, level, rep = job.locate(k)
