@@ -23,9 +23,14 @@ def stress_figure(table: pd.DataFrame) -> Figure:
     names = list(dict.fromkeys(table["controller"]))
     conditions = list(dict.fromkeys(table["condition"]))
     styles = controller_styles(names)
-    fig, axes = panel_figure(len(conditions), 1, width=7.2,
-                             row_height=0.6 + 0.22 * len(names), sharex=False)
-    for ax, condition in zip(axes[:, 0], conditions, strict=True):
+    cols = 2 if len(conditions) > 1 else 1     # conditions side by side, the labels once a row
+    rows = math.ceil(len(conditions) / cols)
+    fig, axes = panel_figure(rows, cols, width=4.2 + 3.6 * cols,
+                             row_height=0.6 + 0.16 * len(names), sharex=False)
+    for ax in axes.flat[len(conditions):]:
+        ax.set_visible(False)
+    for n, (ax, condition) in enumerate(zip(axes.flat[:len(conditions)], conditions,
+                                            strict=True)):
         own = table[table["condition"] == condition].set_index("controller")
         lo, hi, unit = (own.iloc[0][k] for k in ("lo", "hi", "unit"))
         for i, label in enumerate(names):
@@ -44,7 +49,7 @@ def stress_figure(table: pd.DataFrame) -> Figure:
             if row["verdict"] == "above":
                 ax.annotate("≥", (hi, i), xytext=(4, 0), textcoords="offset points",
                             va="center", fontsize=7, color="#222222")
-        ax.set_yticks(range(len(names)), names, fontsize=6.5)
+        ax.set_yticks(range(len(names)), names if n % cols == 0 else [], fontsize=6.5)
         ax.invert_yaxis()
         if spans_decades([lo, hi]):     # a log-scale condition (the noise scale)
             ax.set_xscale("log")
@@ -54,7 +59,7 @@ def stress_figure(table: pd.DataFrame) -> Figure:
         suffix = "" if unit in ("1", "x") else f" [{unit}]"
         ax.set_title(f"{condition}{suffix}", loc="left", fontsize=8, pad=2)
         ax.grid(axis="y", visible=False)
-    fig.subplots_adjust(left=0.2, hspace=0.45)
+    fig.subplots_adjust(left=1.9 / fig.get_figwidth(), hspace=0.45, wspace=0.08)
     header(fig, "stress test: the largest level at which each controller still succeeds",
            "bar: level with a success rate of at least 50 % of the paired draws; error bar: "
            "the bracket [last level passed, first level failed]; hollow marker: fails at the "

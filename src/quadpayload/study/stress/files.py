@@ -13,6 +13,7 @@ import pandas as pd
 
 from quadpayload.sim.store import atomic_write, atomic_write_text
 from quadpayload.study.field.intervals import wilson_interval
+from quadpayload.study.field.summary import significant
 from quadpayload.study.stress.bisection import PASS_RATE, Search
 from quadpayload.study.stress.plan import StressPlan
 
@@ -49,7 +50,8 @@ def level_text(row) -> str:
         return f"< {row['lo']:g}{unit}"
     if row["verdict"] == "above":
         return f"≥ {row['hi']:g}{unit}"
-    return f"{row['level']:g}{unit} [{row['bracket_low']:g}, {row['bracket_high']:g})"
+    level, low, high = (significant(row[k]) for k in ("level", "bracket_low", "bracket_high"))
+    return f"{level}{unit} [{low}, {high})"
 
 
 def stress_markdown(table: pd.DataFrame, plan: StressPlan, conditions_text: list[str]) -> str:
