@@ -14,7 +14,8 @@ class Size:
     t_final: float
 
 
-# small: 21 cells x 9 controllers x 10 = 1890 runs of 60 s (minutes on 2 cores); standard:
+# small: 21 cells x 9 controllers x 10 = 1890 runs of 60 s per gain set (minutes on 2 cores;
+# twice that with the tuned gains beside the hand-set, plan.with_gains); standard:
 # 5670 runs of 120 s; full: 18 900 runs of 120 s (a Dask cluster); docs/field-study.md
 SIZES = {
     "small": Size(repetitions=10, t_final=60.0),
