@@ -413,7 +413,7 @@ def test_key_findings_count_the_verdicts_and_name_what_fails():
     assert steady.endswith("([figure](figures/a.png))")
     beyond_lines = [ln for ln in lines if "beyond the paper" in ln.lower()]
     assert beyond_lines == ["**Targets beyond the paper (the project's)**: 1 met, 0 partly met, "
-                            "0 not met, 4 not evaluated (of 5)."]
+                            "0 not met, 5 not evaluated (of 6)."]
     assert "**met**: [tracking: tilt removes the structural offset" in lines[-1]
     assert len(lines) == 4      # the claims not evaluated have no line of their own
 

@@ -95,7 +95,7 @@ def test_default_study_runs():
                    "chatter-nsmc", *(r[0] for r in BEYOND_RUNS)]
     for r in runs:
         if r.group == "beyond":
-            assert r.run_id.startswith(("tilt-", "cable-", "chatter-", "paper-"))
+            assert r.run_id.startswith(("tilt-", "cable-", "chatter-", "paper-", "rigid-"))
             if r.run_id.startswith("chatter-"):
                 assert CHATTER_OVERRIDES.items() <= r.overrides.items()
         elif r.group == "chatter":

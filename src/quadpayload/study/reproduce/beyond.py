@@ -13,6 +13,7 @@ from __future__ import annotations
 import csv
 import dataclasses
 import io
+import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -48,6 +49,8 @@ from quadpayload.study.verdicts import (
 )
 
 TILT = {"controller.tracking": "tilt"}
+# the comparison table's plant column: the paper's P1, the cable plant P2, P2 with a rigid body
+PLANT_NAMES = {"paper": "P1", "cable": "P2", "rigid": "P2 rigid"}
 # a run of the chattering study: reproduce adds its overrides (100 Hz ZOH, eta = eps = 50)
 CHATTER = "chatter"
 
@@ -74,6 +77,8 @@ BEYOND_RUNS: tuple[tuple[str, str, dict[str, Any], str, str], ...] = (
                                                    "start"),
     ("paper-pid", "cable-pid", {"plant.model": "paper"}, "cascaded PID",
      "P1, the practitioner's cascade, 5 s smooth start"),
+    ("rigid-geometric", "rigid-geometric", {}, "rigid geometric (Lee 2018), 1 kg box",
+     "the rigid plant: four quads carry a 1 kg box by its corners, its pose controlled"),
     ("chatter-smc-unknown-sign", "paper-smc-unknown",
      {CHATTER: True, "controller.switching": "sign"},
      "SMC unknown, sign", "100 Hz ZOH, eta = eps = 50, sign switching"),
@@ -152,6 +157,14 @@ def _top(name: str, run: str, key: str) -> Read:
 def _payload(name: str, run: str) -> Read:
     """The norm of the payload's steady position error of a run (P2)."""
     return Read(name, (run,), "steady_error_m", reduce="payload")
+
+
+def _payload_attitude(records: Mapping[str, RunRecord]) -> dict[str, float]:
+    """The rigid payload's tilt and attitude error after the transient (RMS, deg)."""
+    block = records["rigid-geometric"].metrics.get("payload_attitude") or {}
+    return {k: block[key] for k, key in (("tilt", "tilt_rms_after_transient_deg"),
+                                         ("tilt_max", "tilt_max_after_transient_deg"))
+            if key in block}
 
 
 def _at_least(name: str, key: str):
@@ -250,8 +263,33 @@ TWISTING = Claim(
                 "steady errors worse than sat's or sign's")),
 )
 
+RIGID = Claim(
+    id="rigid-geometric",
+    text="geometric control of the payload's pose carries a rigid 1 kg box under four quads "
+         "and keeps it level",
+    paper="payload steady |e| <= 0.05 m; the box's tilt <= 2 deg RMS after the transient; "
+          "quads at least the field study's safety distance (1 m) apart",
+    tolerance={"payload": 0.05, "tilt": 2.0, "distance": 1.0},
+    needs=("rigid-geometric",),
+    reads=(_payload("payload", "rigid-geometric"),
+           _top("whole", "rigid-geometric", "min_quad_distance_m")),
+    derive=(_payload_attitude,),
+    ours=("payload steady |e| {payload:.2g} m; tilt of the box {tilt:.2g} deg RMS after the "
+          "transient (at most {tilt_max:.2g} deg); closest approach {whole:.2f} m",),
+    parts=(Part(lambda f: f["payload"] <= f.tol["payload"], "payload within {tol_payload:g} m",
+                "payload: {payload:.3f} m above {tol_payload:g} m"),
+           Part(lambda f: f.values.get("tilt", math.inf) <= f.tol["tilt"],
+                "the box level within {tol_tilt:g} deg",
+                "the box stays {tilt:.2g} deg off level: the attitude moment asks the stiff "
+                "cables for tension differences of about 0.01 N, which they turn into "
+                "micrometres of length (docs/baselines.md)"),
+           Part(_at_least("whole", "distance"), "quads at least {tol_distance:g} m apart",
+                "quads came within {whole:.2f} m")),
+    noted=("rigid-geometric",),
+)
+
 BEYOND_CLAIMS: tuple[Claim, ...] = (TILT_REMOVES_OFFSET, NSMC_TILT, INTEGRAL, TWISTING,
-                                    GEOMETRIC)
+                                    GEOMETRIC, RIGID)
 CLAIM_HEADINGS = {"claim": "claim (beyond the paper)", "paper": "target", "ours": "ours",
                   "verdict": "verdict", "reason": "reason"}
 
@@ -302,8 +340,9 @@ def comparison_rows(records: Sequence[RunRecord]) -> list[dict[str, Any]]:
         verdict, reason = run_verdict(r)
         feasibility = m.get("feasibility") or {}
         rows.append({
-            "run": r.run_id, "plant": "P1" if s is not None and s.plant.model == "paper"
-            else "P2", "controller": r.label, "status": r.status,
+            "run": r.run_id, "plant": PLANT_NAMES.get(s.plant.model if s is not None else "",
+                                                      "P2"),
+            "controller": r.label, "status": r.status,
             "verdict": verdict_text(verdict, reason),
             "steady_ex_m": r.worst("steady_error_m", "x"),
             "steady_ey_m": r.worst("steady_error_m", "y"),
