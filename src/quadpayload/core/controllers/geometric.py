@@ -270,8 +270,15 @@ def _control(p, t, meas, trig, ref, z, work, plant, plant_work, u, z_rate):
     for i in range(n):
         cable_quad_inputs(p, t, i, meas, trig, ref, work, xl[0], xl[1], xl[2], vl[0], vl[1],
                           vl[2], ax, ay, az, u)
+    hold_integral_when_saturated(p, u, z_rate)
+
+
+@kernel(forceinline=True)
+def hold_integral_when_saturated(p, u, z_rate):
+    """Anti-windup of the payload integral: its rate is zero while any quad's rotor command
+    saturates."""
     if p.integral and p.anti_windup:
-        for i in range(n):
+        for i in range(u.shape[0]):
             if rotor_command_saturated(u[i], p):
                 for a in range(3):
                     z_rate[a] = 0.0

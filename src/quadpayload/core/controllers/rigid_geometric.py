@@ -33,9 +33,9 @@ from quadpayload.core.controllers.geometric import (
     GeometricConfig,
     GeometricParams,
     cable_quad_inputs,
+    hold_integral_when_saturated,
     payload_loop,
 )
-from quadpayload.core.controllers.tracking import rotor_command_saturated
 from quadpayload.core.numerics import kernel
 from quadpayload.core.plants.rigid import (
     attachment_points,
@@ -155,20 +155,7 @@ def _control(p, t, meas, trig, ref, z, work, plant, plant_work, u, z_rate):
         vz = vl[2] + rot[2, 0] * cx + rot[2, 1] * cy + rot[2, 2] * cz
         cable_quad_inputs(p, t, i, meas, trig, ref, work, px, py, pz, vx, vy, vz, ax, ay, az,
                           u)
-    if p.integral and p.anti_windup:
-        for i in range(n):
-            if rotor_command_saturated(u[i], p):
-                for a in range(3):
-                    z_rate[a] = 0.0
-                break
-
-
-@kernel(forceinline=True)
-def _diagnostics(p, t, meas, trig, ref, z, work, plant, plant_work, u, out):
-    for i in range(p.n):
-        for a in range(3):
-            out[i, a] = work.mu[i, a]
-        out[i, 3] = work.direction_error[i]
+    hold_integral_when_saturated(p, u, z_rate)
 
 
 class RigidGeometric(Geometric):
@@ -213,9 +200,6 @@ class RigidGeometric(Geometric):
 
     def control_kernel(self, plant):
         return _control
-
-    def diagnostics_kernel(self, plant):
-        return _diagnostics
 
 
 RIGID_GEOMETRIC = register(RigidGeometric())
