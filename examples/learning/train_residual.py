@@ -12,8 +12,9 @@ the mean episode return over ``--draws`` training draws of ``field-nsmc`` (wind,
 seeds 0, 1, ...), one vector environment stepping every candidate's draws at once. The best
 policy and the zero residual are then run on held-out draws (seeds from 1000) and compared on
 the field study's outcome measures (sim/outcomes.py), which each episode's last ``info``
-carries. Writes ``learning.json`` (the curve, the comparison, the policy) and, with
-``--figure``, the learning curve as a PNG.
+carries. Writes ``learning.json`` (the curve, the comparison), ``policy.json`` (the best
+policy: ``quadpayload study field --policy OUT/policy.json`` ranks it beside the controllers)
+and, with ``--figure``, the learning curve as a PNG.
 """
 
 from __future__ import annotations
@@ -28,18 +29,16 @@ from cmaes import CMA
 
 import quadpayload.envs  # noqa: F401  (registers quadpayload/Transport-v0)
 from quadpayload.envs import ENV_ID
-from quadpayload.envs.observations import OBS_WIDTH
+from quadpayload.envs.policy import LinearPolicy
 
-ACTION_WIDTH = 4
-N_PARAMS = ACTION_WIDTH * (OBS_WIDTH + 1)
+N_PARAMS = LinearPolicy.N_PARAMS
 HELD_OUT_SEED = 1000
+ACTION = "residual:nsmc"
 
 
 def policy_actions(params: np.ndarray, obs: np.ndarray) -> np.ndarray:
     """Actions (W, N, 4) of the linear policy ``params`` (N_PARAMS,) on ``obs`` (W, N, 25)."""
-    K = params[:ACTION_WIDTH * OBS_WIDTH].reshape(ACTION_WIDTH, OBS_WIDTH)
-    k0 = params[ACTION_WIDTH * OBS_WIDTH:]
-    return np.tanh(obs @ K.T + k0).astype(np.float32)
+    return LinearPolicy.of_vector(params, label="candidate")(obs)
 
 
 def episodes(venv, params_per_world: np.ndarray, seeds: list[int]):
@@ -65,7 +64,7 @@ def train(generations: int, population: int, draws: int, t_final: float, sigma: 
           threads: int, seed: int = 0):
     overrides = {"sim.t_final": t_final, "sim.control_rate": 100.0}
     venv = gym.make_vec(ENV_ID, num_envs=population * draws, overrides=overrides,
-                        action="residual:nsmc", threads=threads)
+                        action=ACTION, threads=threads)
     es = CMA(mean=np.zeros(N_PARAMS), sigma=sigma, population_size=population, seed=seed)
     curve, best, best_fit = [], np.zeros(N_PARAMS), -np.inf
     for g in range(generations):
@@ -88,7 +87,7 @@ def train(generations: int, population: int, draws: int, t_final: float, sigma: 
 def held_out(params: np.ndarray, overrides: dict, draws: int, threads: int) -> dict:
     """The policy and the zero residual (the NSMC controller alone) on held-out draws."""
     venv = gym.make_vec(ENV_ID, num_envs=2 * draws, overrides=overrides,
-                        action="residual:nsmc", threads=threads)
+                        action=ACTION, threads=threads)
     per_world = np.array([params] * draws + [np.zeros(N_PARAMS)] * draws)
     seeds = [HELD_OUT_SEED + (w % draws) for w in range(2 * draws)]
     returns, ends = episodes(venv, per_world, seeds)
@@ -139,6 +138,9 @@ def main(argv=None) -> dict:
               "settings": vars(args) | {"out": str(args.out), "figure": str(args.figure)}}
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "learning.json").write_text(json.dumps(report, indent=1))
+    LinearPolicy.of_vector(best, label="cma-residual", action=ACTION, base="field-nsmc",
+                           overrides={"sim.control_rate": overrides["sim.control_rate"]}
+                           ).save(args.out / "policy.json")
     if args.figure is not None:
         figure(curve, args.figure)
     for name, row in comparison.items():

@@ -57,6 +57,11 @@ def add_study(commands) -> None:
                    help="tuned (default): every controller with a shipped tuned gain set runs "
                         "twice on the same draws, with its hand-set and its tuned gains "
                         "(docs/tuning.md); default: the hand-set gains only")
+    p.add_argument("--policy", action="append", default=None, metavar="SPEC",
+                   help="add a learned policy as a contestant (repeatable): a saved policy "
+                        "(.json, quadpayload.envs.policy.LinearPolicy.save) or "
+                        "module:attribute; it runs through the environment on the same draws "
+                        "(docs/learning.md)")
     p.add_argument("--no-report", action="store_true", help="skip report.md / report.html")
     stress = p.add_argument_group("stress only")
     stress.add_argument("--conditions", type=_labels, default=None, metavar="A,B",
@@ -73,7 +78,7 @@ def add_study(commands) -> None:
 
 # the options of one study that the other does not take
 _STRESS_ONLY = ("conditions", "repetitions", "steps", "t_final")
-_FIELD_ONLY = ("size", "axes", "show_run", "chunk_size")
+_FIELD_ONLY = ("size", "axes", "show_run", "chunk_size", "policy")
 
 
 def _refuse_foreign(args: argparse.Namespace) -> None:
@@ -97,7 +102,8 @@ def cmd_study(args: argparse.Namespace) -> int:
 
     try:
         plan = plan_field(args.size or "small", args.seed, controllers=args.controllers,
-                          axes_kept=args.axes, gains=args.gains)
+                          axes_kept=args.axes, gains=args.gains,
+                          policies=tuple(args.policy or ()))
     except ValueError as exc:
         raise CliError(str(exc)) from None
     if args.show_run is not None:

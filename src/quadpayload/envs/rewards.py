@@ -77,13 +77,14 @@ def evaluate(plant: np.ndarray, ref: np.ndarray, a: np.ndarray, a_before: np.nda
     else:
         payload = np.zeros(plant.shape[0])
     d = pair_distances(q)
-    crowding = np.maximum(0.0, 1.0 - d / d_safe).sum(axis=1) if d.shape[1] else 0.0
+    spaced = d.shape[1] and d_safe > 0.0   # a limit of 0 turns the separation terms off
+    crowding = np.maximum(0.0, 1.0 - d / d_safe).sum(axis=1) if spaced else 0.0
     reward = (w.alive + w.payload * np.exp(-payload / ERROR_SCALE_M)
               + w.formation * np.exp(-slot / ERROR_SCALE_M) - w.separation * crowding
               - w.effort * (a ** 2).mean(axis=(1, 2))
               - w.smoothness * ((a - a_before) ** 2).mean(axis=(1, 2)))
     why = np.full(plant.shape[0], "", dtype=object)
-    too_close = (d < d_safe).any(axis=1) if d.shape[1] else np.zeros(plant.shape[0], bool)
+    too_close = (d < d_safe).any(axis=1) if spaced else np.zeros(plant.shape[0], bool)
     why[payload > t.payload_error_bound_m] = "payload error beyond its bound"
     why[too_close] = "quads closer than the safety distance"
     why[(q[..., 2] < -t.ground_tolerance_m).any(axis=1)] = "ground contact"

@@ -66,18 +66,29 @@ def simulate_rows(rows: list[dict], build, measure, threads: int | None = None) 
 
     scenarios, where = [], []
     for i, row in enumerate(rows):
-        row.update(status=STATUS_INVALID, message="", t_end_s=float("nan"))
         try:
             scenarios.append(build(i))
             where.append(i)
         except ScenarioError as exc:
-            row["message"] = " ".join(str(exc).split())
+            invalid_row(row, exc)
     for i, result in zip(where, simulate_batch(scenarios, threads=threads), strict=True):
-        rows[i].update(status=STATUS_COMPLETED if result.completed else STATUS_DIVERGED,
-                       message=result.message,
-                       t_end_s=float(result.time[-1]) if result.time.size else 0.0,
-                       **measure(result))
+        complete_row(rows[i], result, measure)
     return rows
+
+
+def invalid_row(row: dict, exc: Exception) -> dict:
+    """Row of a run whose scenario was refused: status invalid, the refusal as its message."""
+    row.update(status=STATUS_INVALID, message=" ".join(str(exc).split()),
+               t_end_s=float("nan"))
+    return row
+
+
+def complete_row(row: dict, result, measure) -> dict:
+    """Row of a finished run: its status, message, ``t_end_s`` and ``measure(result)``."""
+    row.update(status=STATUS_COMPLETED if result.completed else STATUS_DIVERGED,
+               message=result.message,
+               t_end_s=float(result.time[-1]) if result.time.size else 0.0, **measure(result))
+    return row
 
 
 def run_chunk(plan: SweepPlan, run_ids: list[int], threads: int | None = None) -> pd.DataFrame:

@@ -22,6 +22,7 @@ from __future__ import annotations
 import hashlib
 import json
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -44,12 +45,15 @@ SMOOTH = {"reference.smooth_start": 5.0}
 
 @dataclass(frozen=True)
 class StudyController:
-    """One contestant: a label, the shipped scenario it starts from and its overrides."""
+    """One contestant: a label, the shipped scenario it starts from and its overrides; with
+    ``policy`` (quadpayload.envs.policy.Policy) a policy acting through the environment on that
+    scenario (:func:`policy_contestant`)."""
 
     label: str
     base: str
     overrides: dict
     description: str
+    policy: Any = None
 
 
 # every controller that applies to the cable plant, in its recommended configuration
@@ -90,6 +94,28 @@ def registered_contestant(kind: str) -> StudyController:
     return StudyController(kind, FIELD, {"controller.kind": kind, **SMOOTH},
                            f"the registered controller {kind!r} with its defaults, 5 s smooth "
                            f"start")
+
+
+def policy_contestant(spec) -> StudyController:
+    """The contestant of a policy (``--policy``: a saved policy, ``module:attribute`` or a
+    Policy; quadpayload.envs.policy.load_policy). Its environment is checked on the field
+    conditions, and the policy's actions on one observation, before any run (ValueError)."""
+    from quadpayload.envs.episodes import Episodes
+    from quadpayload.envs.policy import load_policy
+
+    policy = load_policy(spec)
+    episodes = Episodes(policy.base, dict(policy.overrides), action=policy.action,
+                        residual_scale=policy.residual_scale)
+    episodes.worlds.close()
+    n, width = episodes.n, episodes.obs.shape[-1]
+    actions = np.asarray(policy(np.zeros((1, n, width), np.float32)))
+    if actions.shape != (1, n, 4) or not np.isfinite(actions).all():
+        raise ValueError(f"--policy {policy.label}: its actions of observations (1, {n}, "
+                         f"{width}) must be finite, of shape (1, {n}, 4); got shape "
+                         f"{actions.shape}")
+    return StudyController(policy.label, policy.base, dict(policy.overrides),
+                           f"policy {policy.label}: {policy.action} actions on {policy.base}",
+                           policy=policy)
 
 
 def tuned_contestant(contestant: StudyController) -> StudyController | None:
@@ -208,6 +234,7 @@ class FieldPlan:
     t_final: float
     stream: tuple[int, ...] = ()   # prefix of every draw's spawn key (module docstring)
     gains: str = "default"         # :data:`GAINS`: which gain sets the contestants carry
+    policy_specs: tuple[str, ...] = ()   # the --policy options of the policy contestants
 
     kind = "study"
 
@@ -223,6 +250,8 @@ class FieldPlan:
         out = {"study": "field", "size": self.size, "seed": self.seed,
                "repetitions": self.repetitions, "t_final": self.t_final,
                "controllers": {c.label: {"base": c.base, "overrides": c.overrides}
+                               | ({} if c.policy is None
+                                  else {"policy": c.policy.fingerprint()})
                                for c in self.controllers},
                "cells": [{"axis": c.axis, "level": c.level.name,
                           "overrides": c.level.overrides} for c in self.cells]}
@@ -234,7 +263,7 @@ class FieldPlan:
         """The ``quadpayload study field`` options that give this plan (and its run ids)."""
         options = [f"--size {self.size}", f"--seed {self.seed}"]
         labels = list(dict.fromkeys(c.label.removesuffix(TUNED_SUFFIX)
-                                    for c in self.controllers))
+                                    for c in self.controllers if c.policy is None))
         if labels != [c.label for c in CONTROLLERS]:
             options.append(f"--controllers {','.join(labels)}")
         if self.gains != "tuned":
@@ -242,6 +271,7 @@ class FieldPlan:
         axes_run = list(dict.fromkeys(c.axis for c in self.cells))
         if axes_run != list(AXIS_NAMES):
             options.append(f"--axes {','.join(axes_run)}")
+        options += [f"--policy {spec}" for spec in self.policy_specs]
         return " ".join(options)
 
     def fingerprint(self) -> str:
@@ -296,12 +326,14 @@ class FieldPlan:
 def plan_field(size: str = "small", seed: int = 1, *,
                controllers: tuple[str, ...] | None = None,
                axes_kept: tuple[str, ...] | None = None, repetitions: int | None = None,
-               t_final: float | None = None, gains: str = "tuned") -> FieldPlan:
+               t_final: float | None = None, gains: str = "tuned",
+               policies: tuple = ()) -> FieldPlan:
     """The plan of a field study of ``size`` (:data:`SIZES`). ``controllers`` picks labels of
     :data:`CONTROLLERS` or registered controller kinds (:func:`registered_contestant`; default:
     every one of :data:`CONTROLLERS`), ``axes_kept`` condition axes (default: every
     one); ``repetitions`` and ``t_final`` replace the size's; ``gains`` (:data:`GAINS`) adds
-    the tuned contestants (:func:`with_gains`)."""
+    the tuned contestants (:func:`with_gains`); ``policies`` adds a contestant per policy
+    (:func:`policy_contestant`), after the controllers."""
     spec = SIZES[size]
     known = {c.label: c for c in CONTROLLERS}
     registered = [k for k in kinds("controller") if k not in known]
@@ -313,6 +345,14 @@ def plan_field(size: str = "small", seed: int = 1, *,
     picked = (tuple(known[c] if c in known else registered_contestant(c) for c in controllers)
               if controllers else CONTROLLERS)
     picked = with_gains(picked, gains)
+    taken = {c.label for c in picked}
+    for spec in policies:
+        contestant = policy_contestant(spec)
+        if contestant.label in taken:
+            raise ValueError(f"--policy {spec}: the label {contestant.label!r} is taken; "
+                             f"give the policy another label")
+        taken.add(contestant.label)
+        picked += (contestant,)
     t_final = float(t_final or spec.t_final)
     levels = axes(t_final, load_scenario(FIELD))
     unknown = [a for a in axes_kept or () if a not in levels]
@@ -322,4 +362,5 @@ def plan_field(size: str = "small", seed: int = 1, *,
                   if axes_kept is None or axis in axes_kept for level in group)
     return FieldPlan(size=size, seed=seed, controllers=picked, cells=cells,
                      repetitions=int(repetitions or spec.repetitions), t_final=t_final,
-                     gains=gains)
+                     gains=gains, policy_specs=tuple(str(p) for p in policies
+                                                     if isinstance(p, (str, Path))))

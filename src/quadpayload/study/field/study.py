@@ -15,10 +15,11 @@ from typing import Any
 
 import pandas as pd
 
+from quadpayload.config.scenario import ScenarioError
 from quadpayload.sim.lock import folder_lock
 from quadpayload.sim.outcomes import MEASURES, outcomes
 from quadpayload.study.field.plan import REFERENCE, FieldPlan
-from quadpayload.sweep.execute import run_chunks, simulate_rows
+from quadpayload.sweep.execute import complete_row, invalid_row, run_chunks, simulate_rows
 
 COLUMNS = ["run_id", "controller", "axis", "condition", "level", "draw", "seed", "status",
            "message", "t_end_s", "success", *MEASURES]
@@ -26,21 +27,38 @@ COLUMNS = ["run_id", "controller", "axis", "condition", "level", "draw", "seed",
 
 def run_field_chunk(plan: FieldPlan, run_ids: list[int], threads: int | None = None
                     ) -> pd.DataFrame:
-    """Simulate runs ``run_ids`` of ``plan`` on the batch kernel; one row of outcomes each (an
-    invalid scenario is a row with its message)."""
-    rows = []
+    """Simulate runs ``run_ids`` of ``plan``: the controllers' on the batch kernel, a policy's
+    as episodes of its environment (:func:`quadpayload.envs.policy.run_episode`); one row of
+    outcomes each (an invalid scenario is a row with its message)."""
+    rows, policy_runs = [], []
     for k in run_ids:
         controller, cell, rep, over = plan.overrides(k)
-        rows.append({"run_id": k, "controller": controller.label, "axis": cell.axis,
-                     "condition": cell.level.name, "level": cell.level.value, "draw": rep,
-                     "seed": over["sim.seed"], "success": False,
-                     **dict.fromkeys(MEASURES, math.nan)})
-    simulate_rows(rows, lambda i: plan.scenario(run_ids[i]), outcomes, threads)
+        row = {"run_id": k, "controller": controller.label, "axis": cell.axis,
+               "condition": cell.level.name, "level": cell.level.value, "draw": rep,
+               "seed": over["sim.seed"], "success": False, **dict.fromkeys(MEASURES, math.nan)}
+        (rows if controller.policy is None else policy_runs).append(row)
+    simulate_rows(rows, lambda i: plan.scenario(rows[i]["run_id"]), outcomes, threads)
+    for row in policy_runs:
+        _run_policy(plan, row)
+    rows = sorted(rows + policy_runs, key=lambda r: r["run_id"])
     df = pd.DataFrame(rows, columns=COLUMNS)
     df["success"] = df["success"].astype(bool)
     for name in ("level", "t_end_s", *MEASURES):
         df[name] = df[name].astype(float)
     return df
+
+
+def _run_policy(plan: FieldPlan, row: dict) -> None:
+    """Row ``row`` of a policy contestant's run, completed."""
+    from quadpayload.envs.policy import run_episode
+
+    controller, _, _, over = plan.overrides(row["run_id"])
+    try:
+        result = run_episode(controller.policy, controller.base, over)
+    except ScenarioError as exc:
+        invalid_row(row, exc)
+        return
+    complete_row(row, result, outcomes)
 
 
 @dataclass
