@@ -9,6 +9,9 @@ from pathlib import Path
 
 import pytest
 
+from quadpayload.study.field.plan import plan_field
+from quadpayload.study.field.study import run_field_chunk
+
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "learning" / "train_residual.py"
 
 
@@ -25,3 +28,9 @@ def test_the_residual_example_trains_and_compares_on_held_out_draws(tmp_path):
     assert "payload_rms_m" in report["held_out"]["nsmc"]
     assert json.loads((tmp_path / "learning.json").read_text())["curve"] == report["curve"]
     assert (tmp_path / "curve.png").stat().st_size > 0
+    # the saved policy goes on the field study's leaderboard beside its base controller
+    plan = plan_field("small", controllers=("nsmc",), axes_kept=("nominal",), repetitions=1,
+                      t_final=1.0, gains="default", policies=(str(tmp_path / "policy.json"),))
+    df = run_field_chunk(plan, list(range(plan.n_runs)))
+    assert sorted(df["controller"]) == ["cma-residual", "nsmc"]
+    assert (df["status"] == "completed").all()
