@@ -14,7 +14,7 @@ import pytest
 from quadpayload import load_scenario
 from quadpayload.sim.outcomes import MEASURES, settle_time, windows
 from quadpayload.study.field.plan import AXIS_NAMES, CONTROLLERS, FIELD, axes, plan_field
-from quadpayload.study.field.study import run_field_study
+from quadpayload.study.field.study import run_field_chunk, run_field_study
 from quadpayload.study.field.summary import BLOCK, leaderboard_markdown
 from quadpayload.study.render import markers
 
@@ -110,6 +110,31 @@ def test_every_run_of_the_plan_is_a_valid_scenario():
     plan = plan_field("small", repetitions=1)
     for k in range(plan.n_runs):
         plan.scenario(k)
+
+
+def test_the_payload_axis_runs_only_when_named_and_gives_the_rigid_box():
+    assert "payload" not in AXIS_NAMES
+    assert "payload" not in {c.axis for c in plan_field("small", repetitions=1).cells}
+    plan = plan_field("small", controllers=("nsmc", "geometric"), axes_kept=("payload",),
+                      repetitions=1, gains="default")
+    assert [c.level.name for c in plan.cells] == ["point", "rigid"]
+    assert "--axes payload" in plan.cli_options()
+    models = {plan.overrides(k)[1].level.name: plan.scenario(k).plant.model
+              for k in range(plan.n_runs)}
+    assert models == {"point": "cable", "rigid": "rigid"}
+    rigid = plan.scenario(plan.n_runs - 1)
+    assert rigid.formation.n == 3 and rigid.payload.mass == plan.scenario(0).payload.mass
+
+
+@pytest.mark.slow   # compiles every contestant on the rigid plant
+def test_every_contestant_carries_the_rigid_box_through_the_payload_axis():
+    plan = plan_field("small", axes_kept=("payload",), repetitions=1, t_final=10.0,
+                      gains="default")
+    runs = run_field_chunk(plan, list(range(plan.n_runs)))
+    assert (runs["status"] == "completed").all(), runs[["controller", "message"]]
+    point, rigid = (runs[runs["condition"] == name].set_index("controller")
+                    for name in ("point", "rigid"))
+    assert (point["payload_rms_m"] != rigid["payload_rms_m"]).all()
 
 
 # --- the measures -------------------------------------------------------------------------------

@@ -52,7 +52,8 @@ def add_study(commands) -> None:
                    help="only these controllers: study labels (e.g. nsmc,geometric) or any "
                         "registered controller kind, a plug-in's included")
     p.add_argument("--axes", type=_labels, default=None, metavar="A,B",
-                   help="only these condition axes (e.g. nominal,wind)")
+                   help="only these condition axes (e.g. nominal,wind); payload (the point mass "
+                        "against the rigid box) runs only when named")
     p.add_argument("--gains", choices=("tuned", "default"), default="tuned",
                    help="tuned (default): every controller with a shipped tuned gain set runs "
                         "twice on the same draws, with its hand-set and its tuned gains "

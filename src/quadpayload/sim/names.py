@@ -14,6 +14,7 @@ class ConditionAxis:
 
     words: str
     level: str | None = None
+    by_default: bool = True   # False: run only when asked for (``--axes``)
 
 
 # in the order the study runs and lists them
@@ -26,6 +27,9 @@ AXES: dict[str, ConditionAxis] = {
     "rotor_fault": ConditionAxis("rotor fault", "rotor fault level [-]"),
     "n_quads": ConditionAxis("number of quads", "number of quads N [-]"),
     "trajectory": ConditionAxis("trajectory"),
+    # the point mass against the rigid box (docs/model.md): asked for by name, so the default
+    # study stays the one its stored results and tuned gains were made on
+    "payload": ConditionAxis("payload model", by_default=False),
 }
 
 

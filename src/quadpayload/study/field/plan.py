@@ -158,7 +158,7 @@ class Level:
 
 
 WIND_LEVELS = ("none", "light", "moderate", "severe")
-AXIS_NAMES = tuple(AXES)
+AXIS_NAMES = tuple(name for name, axis in AXES.items() if axis.by_default)   # the default
 
 
 def _wind(intensity: str) -> dict:
@@ -213,6 +213,11 @@ def axes(t_final: float, nominal: Scenario) -> dict[str, tuple[Level, ...]]:
         "trajectory": (Level("ramp", float("nan"), {}),
                        Level("circle", float("nan"), _circle()),
                        Level("waypoints", float("nan"), _waypoints(t_final))),
+        # the same mass as a rigid box, its attachment points on a circle, the formation
+        # placed about them (plant.model: rigid, docs/model.md)
+        "payload": (Level("point", float("nan"), {}),
+                    Level("rigid", float("nan"), {"plant.model": "rigid",
+                                                  "initial.quad_positions": None})),
     }
 
 
@@ -330,9 +335,10 @@ def plan_field(size: str = "small", seed: int = 1, *,
                policies: tuple = ()) -> FieldPlan:
     """The plan of a field study of ``size`` (:data:`SIZES`). ``controllers`` picks labels of
     :data:`CONTROLLERS` or registered controller kinds (:func:`registered_contestant`; default:
-    every one of :data:`CONTROLLERS`), ``axes_kept`` condition axes (default: every
-    one); ``repetitions`` and ``t_final`` replace the size's; ``gains`` (:data:`GAINS`) adds
-    the tuned contestants (:func:`with_gains`); ``policies`` adds a contestant per policy
+    every one of :data:`CONTROLLERS`), ``axes_kept`` condition axes (default: :data:`AXIS_NAMES`,
+    every one but ``payload``); ``repetitions`` and ``t_final`` replace the size's;
+    ``gains`` (:data:`GAINS`) adds the tuned contestants (:func:`with_gains`); ``policies``
+    adds a contestant per policy
     (:func:`policy_contestant`), after the controllers."""
     spec = SIZES[size]
     known = {c.label: c for c in CONTROLLERS}
@@ -359,7 +365,7 @@ def plan_field(size: str = "small", seed: int = 1, *,
     if unknown:
         raise ValueError(f"--axes: unknown {', '.join(unknown)}; allowed: {', '.join(levels)}")
     cells = tuple(Cell(axis, level) for axis, group in levels.items()
-                  if axes_kept is None or axis in axes_kept for level in group)
+                  if axis in (axes_kept or AXIS_NAMES) for level in group)
     return FieldPlan(size=size, seed=seed, controllers=picked, cells=cells,
                      repetitions=int(repetitions or spec.repetitions), t_final=t_final,
                      gains=gains, policy_specs=tuple(str(p) for p in policies
