@@ -82,6 +82,7 @@ def test_integrator_rate_stops_while_saturated_or_at_its_bound():
     assert integrator_rate(1.0, -0.3, 1.0, False, False) == -0.3    # at the bound, inward
 
 
+@pytest.mark.slow   # a closed-loop PID run
 def test_the_pid_integrators_stay_bounded_while_the_tilt_is_limited():
     # the leader hovers 30 m away in x and the tilt is limited to 0.01 rad: the horizontal
     # force is saturated for the whole run and the x error (about 30 m) would wind the

@@ -126,6 +126,7 @@ def _box(page, selector: str) -> dict:
                          f"width: r.width, height: r.height}}; }})()")
 
 
+@pytest.mark.slow   # the viewer in a headless browser
 def test_viewer_draws_the_ground_the_design_and_the_tensions(study, page):
     page.open((study / RUN / "view.html").as_uri())
     page.wait_until(f"{SCENE} && {SCENE}._fullLayout && "

@@ -262,8 +262,10 @@ def test_branch_free_limit_test_agrees_with_the_divergence_tests():
 
 @pytest.mark.parametrize(("log_interval", "t_final", "integrator"), [
     (0.01, 1.5, "rk4"), (0.003, 1.5, "rk4"), (0.05, 1.5, "rk4"), (0.25, 1.5, "rk4"),
-    (0.001, 0.2, "rk4"), (0.05, 1.5, "rk45"),
-    (0.07, 0.7, "rk45")])   # 10 x 0.07 s lies past 0.7 s in floating point
+    (0.001, 0.2, "rk4"),
+    # the adaptive integrator compiles its own loop; 10 x 0.07 s lies past 0.7 s in floating point
+    pytest.param(0.05, 1.5, "rk45", marks=pytest.mark.slow),
+    pytest.param(0.07, 0.7, "rk45", marks=pytest.mark.slow)])
 def test_log_interval_and_final_time(log_interval, t_final, integrator):
     r = simulate(load_scenario("paper-smc-known", {"sim.t_final": t_final,
                                                    "sim.log_interval": log_interval,

@@ -28,6 +28,7 @@ def _episode(env, actions):
     return out
 
 
+@pytest.mark.slow   # compiles the stepped entry points
 def test_a_stepped_episode_is_the_run_bit_for_bit():
     env = gym.make(ENV_ID, overrides={"sim.t_final": 1.0})
     env.reset()
@@ -42,6 +43,7 @@ def test_a_stepped_episode_is_the_run_bit_for_bit():
         assert np.array_equal(getattr(run, name), getattr(stepped, name), equal_nan=True), name
 
 
+@pytest.mark.slow   # compiles the stepped entry points
 def test_reset_with_a_seed_is_reproducible():
     env = TransportEnv(overrides=SHORT)
     actions = np.random.default_rng(3).uniform(-1, 1, (5, 3, 4)).astype(np.float32)
@@ -53,6 +55,7 @@ def test_reset_with_a_seed_is_reproducible():
     assert not np.array_equal(runs[0][-1], runs[2][-1])
 
 
+@pytest.mark.slow   # compiles the stepped entry points
 def test_the_vector_environment_is_the_single_one_with_autoreset():
     W, T = 3, 70   # 0.3 s at 200 Hz: 60 steps, then the next episodes
     vec = gym.make_vec(ENV_ID, num_envs=W, overrides=SHORT, threads=2)
@@ -81,6 +84,7 @@ def test_the_vector_environment_is_the_single_one_with_autoreset():
     assert restarts == W
 
 
+@pytest.mark.slow   # compiles the stepped entry points
 @pytest.mark.parametrize("action", ["rotor_forces", "thrust_torques", "residual:nsmc",
                                     "residual:geometric"])
 def test_gymnasiums_checker_passes_every_action_type(action):
@@ -107,6 +111,7 @@ def test_a_bad_key_is_refused_as_by_quadpayload_run():
         TransportEnv(overrides={"sim.t_finale": 1.0})
 
 
+@pytest.mark.slow   # compiles the stepped entry points
 @pytest.mark.parametrize(("action", "message"), [
     (np.zeros((2, 4)), r"shape \(3, 4\).*got shape \(2, 4\)"),
     (np.full((3, 4), np.nan), "finite values in \\[-1, 1\\], got NaN"),
@@ -118,6 +123,7 @@ def test_a_bad_action_is_refused(action, message):
         env.step(action)
 
 
+@pytest.mark.slow   # a fresh interpreter makes the environment
 def test_make_by_module_prefix_and_after_import_quadpayload():
     import subprocess
     import sys
@@ -137,6 +143,7 @@ def test_make_by_module_prefix_and_after_import_quadpayload():
     assert out.returncode == 0 and out.stdout.strip() == "(3, 25)", out.stderr
 
 
+@pytest.mark.slow   # compiles the stepped entry points
 def test_pettingzoos_parallel_api_test_passes():
     from pettingzoo.test import parallel_api_test
 
@@ -151,6 +158,7 @@ def test_pettingzoos_parallel_api_test_passes():
     assert np.array_equal(single.reset(seed=2)[0][1], obs["quad_2"])
 
 
+@pytest.mark.slow   # compiles the stepped entry points
 def test_the_sb3_adapter_resets_an_ended_world_at_once():
     from quadpayload.envs.sb3 import TransportSB3VecEnv
 
@@ -180,6 +188,7 @@ def test_the_sb3_adapter_resets_an_ended_world_at_once():
     venv.close()
 
 
+@pytest.mark.slow   # compiles the stepped entry points
 def test_an_episode_ended_early_fails_on_the_study_measures():
     env = TransportEnv(overrides=SHORT, termination={"payload_error_bound_m": 1.0})
     env.reset()

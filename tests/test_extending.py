@@ -92,6 +92,7 @@ def test_batch_equals_simulate(pd_hover, hover_run):
     assert not np.array_equal(batched[1].states, hover_run.states)
 
 
+@pytest.mark.slow   # a sweep of the example part and its figures
 def test_sweep_and_plot(pd_hover, hover_run, tmp_path):
     sweep = {"name": "pd", "base": "cable-smc-known", "controllers": ["pd_hover", "smc_unknown"],
              "set": {"sim.t_final": 2.0, "leader.kind": "hover", "leader.position": [0, 0, 8]},

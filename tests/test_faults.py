@@ -63,6 +63,7 @@ ROTORS = {"actuators.model": "rotors", "sim.t_final": 2.0}
 WEAK = {"kind": "rotor", "quad": 1, "rotor": 3, "efficiency": 0.6, "at": 1.0}
 
 
+@pytest.mark.slow   # compiles the loop with a rotor fault
 def test_a_weak_rotor_makes_its_share_of_the_force_from_its_time_on():
     healthy = simulate(load_scenario("paper-smc-known", ROTORS))
     weak = simulate(load_scenario("paper-smc-known", {**ROTORS, "faults": [WEAK]}))

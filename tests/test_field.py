@@ -14,9 +14,8 @@ from quadpayload.study.reproduce.study import reproduce
 FIELD = ["field-smc-known", "field-smc-unknown", "field-nsmc"]
 
 
-# one by default (each compiles its own loop); all under -m slow
-@pytest.mark.parametrize("sid", [pytest.param(sid, marks=() if sid == "field-smc-unknown"
-                                              else pytest.mark.slow) for sid in FIELD])
+@pytest.mark.slow   # each compiles its own loop
+@pytest.mark.parametrize("sid", FIELD)
 def test_field_scenarios_end_in_a_status_never_nan(sid):
     r = simulate(load_scenario(sid, {"sim.t_final": 2.0}))
     assert r.status_word in ("completed", "diverged"), r.message
@@ -26,6 +25,7 @@ def test_field_scenarios_end_in_a_status_never_nan(sid):
     assert np.abs(r.to_dataset()["wind_velocity"].values).max() > 0.5
 
 
+@pytest.mark.slow   # compiles the field loop
 def test_reproduce_field_reports_the_saturation_share(tmp_path):
     study = reproduce(tmp_path, field_runs=True, only=["field-smc-unknown"], t_final=1.0,
                       jobs=1, formats=("png",))

@@ -150,6 +150,7 @@ def test_controller_colours():
     assert len(set(colors)) == 4
 
 
+@pytest.mark.slow   # draws every figure of the field study
 def test_write_field_figures(runs, tmp_path):
     written = field_plots.write_field_figures(runs, tmp_path)
     stems = sorted({p.stem for p in written})

@@ -149,6 +149,7 @@ def test_the_settling_time_is_where_the_error_stays_within_the_bound():
 
 # --- end to end ---------------------------------------------------------------------------------
 
+@pytest.mark.slow   # compiles a field loop
 def test_a_study_killed_and_resumed_gives_the_same_leaderboard(tmp_path):
     plan = plan_field("small", **TINY)   # with the tuned gains: each contestant twice
     whole = run_field_study(plan, tmp_path / "whole", chunk_size=4, progress=False)

@@ -58,6 +58,7 @@ def _check(source: str, overrides: dict) -> None:
 SOURCES = st.sampled_from(shipped_ids())
 
 
+@pytest.mark.slow   # compiles the loop of each random combination of parts
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(source=SOURCES, overrides=OVERRIDES)
 def test_random_overrides_load_or_are_refused_and_runs_end_in_a_status(source, overrides):

@@ -70,6 +70,7 @@ def test_diverged_run_is_drawn(ds):
     assert any("diverged" in t.get_text() for t in fig.texts)
 
 
+@pytest.mark.slow   # redraws every figure of a run
 def test_plot_command_redraws_every_figure(result_nc, ds, tmp_path, capsys):
     code = cli.main(["plot", str(result_nc), "--out", str(tmp_path / "figs")])
     out = capsys.readouterr().out
@@ -84,6 +85,7 @@ def test_plot_command_redraws_every_figure(result_nc, ds, tmp_path, capsys):
     assert not list((tmp_path / "figs").glob(".*"))        # no temporary files left
 
 
+@pytest.mark.slow   # draws every figure of a run folder
 def test_plot_takes_a_run_folder_as_animate_and_view_do(result_nc, tmp_path, capsys):
     code = cli.main(["plot", str(result_nc.parent), "--out", str(tmp_path / "figs"),
                      "--formats", "png"])

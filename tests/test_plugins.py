@@ -62,6 +62,7 @@ def _probe(root: Path) -> tuple[str, int, float]:
     return cacheable, int(hits), float(x)
 
 
+@pytest.mark.slow   # pip-installs the example package
 def test_run_and_sweep_find_the_installed_controller(installed, tmp_path):
     done = _quadpayload(installed, "run", "cable-smc-known", *HOVER, "--out",
                         str(tmp_path / "run"), "--quiet")
@@ -78,6 +79,7 @@ def test_run_and_sweep_find_the_installed_controller(installed, tmp_path):
     assert (tmp_path / "sweep" / "runs.parquet").exists()
 
 
+@pytest.mark.slow   # pip-installs the example package
 def test_its_integrator_is_disk_cached_and_an_edit_recompiles_it(installed):
     first = _probe(installed)
     second = _probe(installed)
@@ -92,6 +94,7 @@ def test_its_integrator_is_disk_cached_and_an_edit_recompiles_it(installed):
     assert edited[2] != first[2]   # a stale integrator would repeat the old numbers
 
 
+@pytest.mark.slow   # pip-installs the example package
 def test_a_broken_plugin_is_one_line_and_exit_2(installed, tmp_path):
     broken = tmp_path / "site"
     (broken / "broken_part.py").parent.mkdir(parents=True)

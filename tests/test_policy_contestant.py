@@ -29,6 +29,7 @@ def _rows(plan, label):
     return df[df["controller"] == label].reset_index(drop=True)
 
 
+@pytest.mark.slow   # compiles the stepped entry points of the field loop
 def test_the_zero_residual_policy_is_its_controller_run_for_run():
     plan = _plan(LinearPolicy(label="zero"), LinearPolicy(label="less", residual_scale=1.0,
                                                     k0=np.array([-1.0, 0.0, 0.0, 0.0])))
@@ -43,6 +44,7 @@ def test_the_zero_residual_policy_is_its_controller_run_for_run():
     assert (by["less"]["payload_rms_m"] > by["nsmc"]["payload_rms_m"]).all()
 
 
+@pytest.mark.slow   # compiles the stepped entry points of the field loop
 def test_a_saved_policy_loads_back_and_changes_the_study_s_fingerprint(tmp_path):
     rng = np.random.default_rng(0)
     policy = LinearPolicy.of_vector(rng.normal(0, 0.1, LinearPolicy.N_PARAMS), label="mine",

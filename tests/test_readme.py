@@ -60,6 +60,7 @@ def test_the_readme_has_the_examples_this_test_runs():
     assert len(_blocks("python")) == 1
 
 
+@pytest.mark.slow   # runs every shell example of the README
 def test_shell_examples_run(tmp_path):
     # the sweep files are named relative to the repository root
     (tmp_path / "examples").symlink_to(README.parent / "examples")

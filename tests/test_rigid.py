@@ -138,6 +138,7 @@ def _reduction_pair(t_final=10.0):
     return simulate(cable), simulate(rigid)
 
 
+@pytest.mark.slow   # compiles the rigid and the cable loops
 def test_rigid_plant_reduces_to_the_point_mass_cable_plant():
     rc, rr = _reduction_pair()
     assert rc.completed and rr.completed, (rc.message, rr.message)

@@ -170,6 +170,7 @@ def test_a_rotor_step_reaches_63_percent_at_its_time_constant(tau_up, tau_down):
     assert (4.0 - down) / 4.0 == pytest.approx(target, abs=1e-7)
 
 
+@pytest.mark.slow   # compiles two loops with rotors
 @pytest.mark.parametrize("control", ["continuous", "sampled"])
 def test_in_the_loop_the_rotors_lag_in_every_stage_under_a_held_command(control):
     """No control: the rotors fall from the hover trim with time_constant_down; under a sampled
@@ -190,6 +191,7 @@ def test_in_the_loop_the_rotors_lag_in_every_stage_under_a_held_command(control)
 
 # --- closed loop ----------------------------------------------------------------------------
 
+@pytest.mark.slow   # compiles four loops with rotors
 @pytest.mark.parametrize("plant", ["paper", "cable"])
 @pytest.mark.parametrize("saturation", ["priority", "clip"])
 def test_tight_limits_keep_every_logged_rotor_force_within_them(plant, saturation):
@@ -210,6 +212,7 @@ def test_tight_limits_keep_every_logged_rotor_force_within_them(plant, saturatio
     assert all(q["peak_rotor_force_n"] <= f_max for q in m["quads"])
 
 
+@pytest.mark.slow   # compiles the loop with rotors
 def test_a_fast_rotor_lag_with_loose_limits_approaches_the_ideal_loop():
     """The difference from ideal actuators is O(tau): about 5 mm at tau = 2 ms, five times that
     at 10 ms (measured: 4.7 mm and 24 mm on this run)."""
@@ -238,6 +241,7 @@ def test_the_ideal_actuators_add_no_state_no_log_and_no_metric():
     assert a.n_act == 0 and a.y0.size == a.n_plant + a.n_z
 
 
+@pytest.mark.slow   # compiles loops with rotors
 def test_the_rotor_states_follow_the_controllers_and_the_dataset_names_them():
     s = load_scenario("cable-nsmc", {"actuators.model": "rotors", "sim.t_final": 0.05})
     run = Rk4Run(s)
@@ -259,9 +263,8 @@ def test_a_diverged_actuator_state_is_named_as_one():
     assert "controller state 5" in RunStatus(L.ST_NONFINITE, -1, L.NPAY + 5, 0.5).message(True, 6)
 
 
-# one shipped scenario by default (each compiles its own loop with rotors); all under -m slow
-@pytest.mark.parametrize("sid", [pytest.param(sid, marks=() if sid == "cable-smc-unknown"
-                                              else pytest.mark.slow) for sid in shipped_ids()])
+@pytest.mark.slow   # compiles each shipped loop with rotors
+@pytest.mark.parametrize("sid", shipped_ids())
 def test_shipped_scenarios_on_a_realistic_frame_run_to_a_status_never_to_nan(sid):
     s = load_scenario(sid, {"actuators.model": "rotors", "quadrotor.preset": "generic-1kg",
                             "sim.t_final": 10.0})

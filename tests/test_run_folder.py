@@ -108,9 +108,8 @@ def _interrupted_runs(tmp_path: Path, count: int, sig: int, seed: int) -> list[s
     return problems
 
 
-# the kill by default; the interrupt (a second command process) under -m slow
-@pytest.mark.parametrize("sig", [pytest.param(signal.SIGINT, marks=pytest.mark.slow),
-                                 signal.SIGKILL], ids=["interrupt", "kill"])
+@pytest.mark.slow   # interrupts and kills command processes mid-run
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL], ids=["interrupt", "kill"])
 def test_interrupts_and_kills_leave_nothing_that_lies(tmp_path, sig):
     assert _interrupted_runs(tmp_path, 3, sig, seed=1) == []
 

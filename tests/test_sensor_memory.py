@@ -55,6 +55,7 @@ def test_a_filtered_attitude_gives_the_trig_of_the_filtered_angles():
     assert trig[0, S_PHI] == pytest.approx(math.sin(meas[L.PHI]), abs=1e-15)
 
 
+@pytest.mark.slow   # compiles the loop with filtered sensing
 def test_the_filter_lags_the_closed_loop_and_the_log_shows_the_filtered_values():
     base = {**PERFECT_NOISY, "sim.t_final": 1.0}
     raw = simulate(load_scenario("cable-smc-known", base)).to_dataset()
@@ -84,6 +85,7 @@ def test_a_dropout_holds_the_last_measurement_of_its_quad_only():
     np.testing.assert_array_equal(measure(p, 0.5, y, work=work)[:p.block], y[:p.block])
 
 
+@pytest.mark.slow   # compiles the loop with dropouts
 def test_a_dropout_changes_the_run_from_its_time_on_and_not_before():
     base = {**PERFECT_NOISY, "sim.t_final": 1.0}
     intact = simulate(load_scenario("cable-smc-known", base))
@@ -129,6 +131,7 @@ def test_the_sensors_hand_the_true_mean_offset_plus_its_held_error():
     np.testing.assert_allclose(offsets, true + p.neighbour[k], rtol=0, atol=1e-15)
 
 
+@pytest.mark.slow   # compiles the NSMC with memory sensors
 def test_the_nsmc_reads_exact_relative_positions_as_the_measured_ones():
     # without noise both forms of the formation input agree to round-off
     base = {**PERFECT_NOISY, "sim.t_final": 1.0}

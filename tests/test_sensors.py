@@ -164,6 +164,7 @@ def test_the_noise_replays_from_the_seed_and_each_group_has_its_own_stream():
         np.testing.assert_array_equal(getattr(a, group), getattr(d, group))
 
 
+@pytest.mark.slow   # compiles the loop with noisy sensors
 def test_a_batch_run_equals_a_single_run_bit_for_bit():
     s = load_scenario("cable-nsmc", {**MOCAP, "sim.t_final": 0.5})
     single = simulate(s)
@@ -180,6 +181,7 @@ def test_the_shipped_scenarios_see_the_true_state(sid):
     assert (s.sensors.model, s.sensors.preset) == ("ideal", "perfect")
 
 
+@pytest.mark.slow   # compiles two loops with noisy sensors
 @pytest.mark.parametrize("sid", ["cable-smc-known", "paper-nsmc"])
 def test_noisy_sensors_without_noise_are_the_true_state_loop_bit_for_bit(sid):
     # the measured copy of every state (payload included) and its trig are the truth's
@@ -195,6 +197,7 @@ def test_noisy_sensors_without_noise_are_the_true_state_loop_bit_for_bit(sid):
 
 # --- the closed loop ----------------------------------------------------------------------------
 
+@pytest.mark.slow   # compiles each loop with noisy sensors
 @pytest.mark.parametrize("sid", shipped_params(IDEAL_SENSING))
 def test_every_shipped_scenario_completes_with_motion_capture(sid):
     r = simulate(load_scenario(sid, {**MOCAP, "sim.t_final": 2.0}))
@@ -203,6 +206,7 @@ def test_every_shipped_scenario_completes_with_motion_capture(sid):
     assert np.abs(r.states - true.states).max() > 1e-6   # the controller saw the noise
 
 
+@pytest.mark.slow   # compiles each loop with noisy sensors
 @pytest.mark.parametrize("sid", shipped_params(IDEAL_SENSING))
 def test_every_shipped_scenario_ends_completed_or_diverged_with_gnss(sid):
     r = simulate(load_scenario(sid, {**GPS, "sim.t_final": 2.0}))
@@ -212,6 +216,7 @@ def test_every_shipped_scenario_ends_completed_or_diverged_with_gnss(sid):
         assert r.status.time > 0.0 and "diverged" in r.message
 
 
+@pytest.mark.slow   # compiles the loop with noisy sensors
 def test_sampled_control_with_the_sensor_slower_than_the_controller_completes():
     r = simulate(load_scenario("paper-nsmc", {**GPS, "sim.t_final": 2.0,
                                               "sim.control": "sampled",
@@ -221,6 +226,7 @@ def test_sampled_control_with_the_sensor_slower_than_the_controller_completes():
 
 # --- what the controller saw --------------------------------------------------------------------
 
+@pytest.mark.slow   # compiles the loop with noisy sensors
 def test_the_dataset_holds_the_truth_plus_the_held_noise_and_bias(tmp_path):
     s = load_scenario("cable-nsmc", {**GPS, "sim.t_final": 1.0})
     r = simulate(s)

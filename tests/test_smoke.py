@@ -18,7 +18,10 @@ def _finite(value) -> bool:
     return not isinstance(value, float) or math.isfinite(value)
 
 
-@pytest.mark.parametrize("sid", shipped_ids())
+# the field and rigid scenarios each compile a loop of parts of their own: under -m slow
+@pytest.mark.parametrize("sid", [
+    pytest.param(sid, marks=pytest.mark.slow if sid.startswith(("field-", "rigid-")) else ())
+    for sid in shipped_ids()])
 def test_shipped_scenario_runs(sid, tmp_path):
     out = tmp_path / sid
     assert main(["run", sid, "--out", str(out), "--set", "sim.t_final=2", "--quiet"]) == 0

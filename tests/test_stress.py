@@ -64,6 +64,7 @@ TINY = {"controllers": ("geometric",), "conditions": ("delay",), "repetitions": 
         "steps": 1, "t_final": 15.0, "gains": "default"}
 
 
+@pytest.mark.slow   # a stress test of two controllers
 def test_same_seed_same_table_and_the_folder_is_whole(tmp_path):
     plan = plan_stress(3, **TINY)
     first = run_stress(plan, tmp_path / "a", progress=False)

@@ -76,6 +76,7 @@ def test_table_layout(local):
     assert {"median", "p95", "failure_rate"} <= set(s.columns)
 
 
+@pytest.mark.slow   # starts a Dask cluster
 def test_local_and_dask_give_identical_tables(local, tmp_path):
     from dask.distributed import LocalCluster
 
@@ -290,6 +291,7 @@ def test_mixed_value_kinds_become_text_cells(tmp_path):
     assert (t["status"] == "completed").all()
 
 
+@pytest.mark.slow   # kills a sweep command and runs it twice more
 def test_killed_command_continues_to_the_same_table(tmp_path):
     """SIGKILL the 'quadpayload sweep' process once its first chunk is on disk, run the same
     command again: the remaining chunks run, the first is kept, the table equals a fresh run's."""
@@ -327,6 +329,7 @@ def test_killed_command_continues_to_the_same_table(tmp_path):
     pd.testing.assert_frame_equal(resumed, fresh.table)
 
 
+@pytest.mark.slow   # compiles a field loop
 def test_a_sweep_over_the_field_keys_replays_each_row(tmp_path, capsys):
     # issue: everything is sweepable; turbulence comes from per-run streams of the run's seed,
     # so a row replays exactly alone

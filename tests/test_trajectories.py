@@ -74,6 +74,7 @@ def test_the_lemniscate_from_a_scenario_and_the_command_line():
         load_scenario("paper-smc-known", {"leader": {**LEMNISCATE, "half_width": -1.0}})
 
 
+@pytest.mark.slow   # a closed-loop geometric run
 def test_a_closed_loop_tracks_the_lemniscate():
     # the geometric payload controller on the cable plant, from the ground with its 5 s smooth
     # start: after 10 s the payload stays within 20 cm of its reference (0.15 m at most in a

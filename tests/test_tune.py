@@ -80,6 +80,7 @@ def test_keys_tunable_lists_every_space(run_cli):
     assert "log" in line and "when tracking in tilt" in line
 
 
+@pytest.mark.slow   # plans every training and study draw
 def test_the_training_draws_and_the_study_draws_are_disjoint():
     study = {plan_field("small", seed, repetitions=3).draw(c, r)[0]
              for seed in range(5) for c in range(21) for r in range(3)}
@@ -135,6 +136,7 @@ def _trials(table: pd.DataFrame) -> pd.DataFrame:
     return table.drop(columns=["duration_s"]).sort_values("number").reset_index(drop=True)
 
 
+@pytest.mark.slow   # two tunes and a killed one
 def test_a_killed_tune_resumes_to_the_same_trials_and_best_trial(uninterrupted, tmp_path,
                                                                  monkeypatch):
     whole_out, whole, setup = uninterrupted
@@ -163,6 +165,7 @@ def test_a_killed_tune_resumes_to_the_same_trials_and_best_trial(uninterrupted, 
     assert (out / "best.yaml").read_text() == (whole_out / "best.yaml").read_text()
 
 
+@pytest.mark.slow   # a tune of each sampler
 def test_a_tune_writes_its_files_and_best_yaml_loads_as_the_best_gains(uninterrupted):
     out, outcome, _ = uninterrupted
     for name in ("best.yaml", "trials.parquet", "report.md", "figures/history.png",
@@ -179,6 +182,7 @@ def test_a_tune_writes_its_files_and_best_yaml_loads_as_the_best_gains(uninterru
     assert (out / "held-out" / "chunks").is_dir()
 
 
+@pytest.mark.slow   # a tune of each sampler
 def test_a_folder_of_another_tune_is_refused(uninterrupted):
     out, _, setup = uninterrupted
     with pytest.raises(tuner.SweepError, match="holds another tune"):

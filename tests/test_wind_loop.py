@@ -21,6 +21,7 @@ def _rhs(sid: str, over: dict) -> np.ndarray:
     return rhs_function(a.loop, a.make_work(), a.sizes)(0.0, a.y0.copy())
 
 
+@pytest.mark.slow   # compiles two loops with wind
 @pytest.mark.parametrize("sid", ["paper-smc-known", "cable-smc-known"])
 def test_a_mean_wind_adds_k_w_to_each_quad(sid):
     # -K (v - w) = -K v + K w: the wind's share of x'' is K1 w_x / m (K1 = 0.1 N s/m, m = 1.1 kg)
@@ -35,6 +36,7 @@ def test_a_mean_wind_adds_k_w_to_each_quad(sid):
     np.testing.assert_array_equal(others, 0.0)
 
 
+@pytest.mark.slow   # compiles the cable loop with wind
 def test_the_payload_feels_its_own_drag_times_the_wind():
     # cable plant: c_L w / m_L on the payload (c_L = 0.05 N s/m, m_L = 0.5 kg)
     still = _rhs("cable-smc-known", {})
@@ -43,6 +45,7 @@ def test_the_payload_feels_its_own_drag_times_the_wind():
     assert windy[off + 3] - still[off + 3] == pytest.approx(0.05 * 2.0 / 0.5, rel=1e-12)
 
 
+@pytest.mark.slow   # compiles the loop with wind
 def test_a_gust_changes_the_run_from_its_start_and_not_before():
     base = {"sim.t_final": 2.0, **WIND}
     calm = simulate(load_scenario("cable-nsmc", base))
@@ -54,6 +57,7 @@ def test_a_gust_changes_the_run_from_its_start_and_not_before():
     assert np.abs(gust.states[after] - calm.states[after]).max() > 1e-6
 
 
+@pytest.mark.slow   # compiles the loop with wind
 def test_the_wind_is_logged():
     r = simulate(load_scenario("paper-nsmc", {
         "sim.t_final": 2.0, **WIND, "environment.wind.mean": [1.0, 0.0, 0.0],
@@ -69,6 +73,7 @@ def test_the_wind_is_logged():
                                            ).to_dataset()
 
 
+@pytest.mark.slow   # compiles the loop with turbulence
 def test_turbulence_replays_from_the_seed():
     over = {"sim.t_final": 1.0, **WIND, "environment.wind.turbulence": "dryden",
             "environment.wind.intensity": "light"}
