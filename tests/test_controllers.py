@@ -181,7 +181,8 @@ def test_nsmc_network_tracks_the_lumped_dynamics(paper_runs):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("sid", ["paper-smc-known", "paper-smc-unknown", "paper-nsmc",
-                                 "cable-smc-known", "cable-smc-unknown", "cable-nsmc"])
+                                 "cable-smc-known", "cable-smc-unknown", "cable-nsmc",
+                                 "rigid-geometric", "rigid-nsmc-tilt"])
 def test_shipped_scenarios_run_120_s_without_divergence(sid, paper_runs, run):
     r = paper_runs.get(sid) or run(sid)
     assert r.completed, r.message
