@@ -1,23 +1,20 @@
 """The leader's trajectory (``leader:`` in a scenario): the section of whichever trajectory its
 ``kind`` names (a mapping without it is the ramp). Each trajectory module declares its own
 section, a subclass of :class:`LeaderSection`, and registers it with its compiled function
-(``core.trajectories.base.register``); this module holds only the registry and the selection,
-so that imports run one way, config -> core.
+(``core.trajectories.base.register``) in the one registry of parts (``config.registry``); this
+module holds the base section and the selection, so that imports run one way, config -> core.
 """
 
 from __future__ import annotations
 
-from importlib import import_module
 from typing import Annotated
 
 from pydantic import BeforeValidator, SerializeAsAny
 
+from quadpayload.config import registry
 from quadpayload.config.fields import Angle, Number, Section, quantity
 
 DEFAULT_LEADER = "ramp"
-# the package's own trajectories register on the first look-up (as a plug-in would)
-_BUILTIN_TRAJECTORIES = "quadpayload.core.builtin"
-_LEADER_SECTIONS: dict[str, type[LeaderSection]] = {}
 
 
 class LeaderSection(Section):
@@ -33,23 +30,9 @@ class YawAtRate(LeaderSection):
     yaw_rate: Number = quantity(0.0, "rad/s", "desired yaw rate")
 
 
-def register_leader_section(kind: str, section: type[LeaderSection]) -> None:
-    """Make ``leader.kind: <kind>`` validate with ``section`` (called when a trajectory is
-    registered); a later registration of the same kind replaces the earlier one."""
-    if not (isinstance(section, type) and issubclass(section, LeaderSection)):
-        raise TypeError(f"trajectory {kind!r}: its section must subclass LeaderSection")
-    _LEADER_SECTIONS[kind] = section
-
-
-def unregister_leader_section(kind: str) -> None:
-    """Forget ``leader.kind: <kind>`` (a trajectory registered for a while, e.g. by a test)."""
-    _LEADER_SECTIONS.pop(kind, None)
-
-
 def leader_sections() -> dict[str, type[LeaderSection]]:
     """Registered trajectory kinds and their sections, the package's own first."""
-    import_module(_BUILTIN_TRAJECTORIES)
-    return dict(_LEADER_SECTIONS)
+    return {kind: t.section for kind, t in registry.trajectories().items()}
 
 
 def _leader_section(value):

@@ -1,9 +1,12 @@
 """The one registry of parts, read by the engine and by the configuration alike: stage -> kind
--> part, and parameter-bundle type -> part.
+-> part, and parameter-bundle type -> part; beside them the reference stage's leader
+trajectories, kind -> trajectory and bundle type -> trajectory.
 
-``core.stages.register`` checks a part and adds it here; ``core.stages.unregister`` removes it.
-Everything else derives from it: the kinds a section's ``model`` accepts, the controller
-sections (each controller part's ``section``), the parts a scenario selects. This module
+``core.stages.register`` checks a part and adds it here; ``core.stages.unregister`` removes it
+(``core.trajectories.base.register`` and ``unregister`` for a trajectory). Everything else
+derives from it: the kinds a section's ``model`` accepts, the controller sections (each
+controller part's ``section``), the ``leader.kind`` sections (each trajectory's ``section``),
+the parts a scenario selects. This module
 imports nothing of ``core``: the package's own parts are a plug-in of the schema, imported by
 name on the first look-up (as an entry point would be), so that imports run one way,
 config -> core, and importing the configuration compiles nothing.
@@ -19,6 +22,10 @@ BUILTIN_PARTS = "quadpayload.core.builtin"
 
 _PARTS: dict[str, dict[str, Any]] = {stage: {} for stage in STAGES}
 _BY_TYPE: dict[type, Any] = {}
+# the reference stage's leader trajectories (``core.trajectories.base.register``): kind ->
+# trajectory, and parameter-bundle type -> trajectory; their sections are ``leader.kind``'s
+_TRAJECTORIES: dict[str, Any] = {}
+_TRAJECTORY_BY_TYPE: dict[type, Any] = {}
 
 
 def load_builtin() -> None:
@@ -76,6 +83,34 @@ def registered(stage: str) -> dict[str, Any]:
     """The parts of ``stage`` registered so far, without loading the package's own (for the
     checks that run while they register)."""
     return dict(_PARTS[stage])
+
+
+def add_trajectory(trajectory) -> None:
+    """Put ``trajectory`` under its kind, replacing one of the same kind (checked by
+    ``core.trajectories.base.register``)."""
+    remove_trajectory(trajectory.kind)
+    _TRAJECTORIES[trajectory.kind] = trajectory
+    _TRAJECTORY_BY_TYPE[trajectory.params_type] = trajectory
+
+
+def remove_trajectory(kind: str):
+    """Take the trajectory ``kind`` out; returns it (None if none is registered)."""
+    old = _TRAJECTORIES.pop(kind, None)
+    if old is not None:
+        _TRAJECTORY_BY_TYPE.pop(old.params_type, None)
+    return old
+
+
+def trajectories() -> dict[str, Any]:
+    """The registered leader trajectories by kind, in registration order (the package's own
+    first)."""
+    load_builtin()
+    return dict(_TRAJECTORIES)
+
+
+def trajectory_owner(params_type: type):
+    """The registered trajectory whose parameter bundle is ``params_type``, or None."""
+    return _TRAJECTORY_BY_TYPE.get(params_type)
 
 
 def selection(scenario) -> dict[str, str]:

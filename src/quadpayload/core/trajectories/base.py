@@ -1,4 +1,4 @@
-"""The contract of a leader trajectory, its registry, and the generic function
+"""The contract of a leader trajectory, its registration, and the generic function
 :func:`leader_state` that the reference stage calls for whichever trajectory a scenario selects.
 
 A trajectory is one module that defines a subclass of :class:`Trajectory` and registers an
@@ -26,11 +26,8 @@ from typing import ClassVar
 
 from numba.extending import overload
 
-from quadpayload.config.leader import (
-    LeaderSection,
-    register_leader_section,
-    unregister_leader_section,
-)
+from quadpayload.config import registry
+from quadpayload.config.leader import LeaderSection
 from quadpayload.core import layout as L
 from quadpayload.core.dispatch import _INLINED
 from quadpayload.core.numerics import kernel
@@ -62,58 +59,45 @@ class Trajectory:
         raise NotImplementedError
 
 
-_TRAJECTORIES: dict[str, Trajectory] = {}
-_BY_TYPE: dict[type, Trajectory] = {}
-
-
 def register(trajectory: Trajectory) -> Trajectory:
-    """Register a trajectory under its kind (a later registration of the same kind replaces the
-    earlier one) and its section as ``leader.kind: <kind>``. Returns the trajectory, so that a
-    module can write ``CIRCLE = register(Circle())``."""
+    """Register a trajectory under its kind in the registry of parts (a later registration of
+    the same kind replaces the earlier one); its section becomes ``leader.kind: <kind>``.
+    Returns the trajectory, so that a module can write ``CIRCLE = register(Circle())``."""
     name = type(trajectory).__name__
     if not trajectory.kind:
         raise ValueError(f"{name}: a trajectory needs a kind")
+    if not (isinstance(trajectory.section, type) and issubclass(trajectory.section, LeaderSection)):
+        raise TypeError(f"trajectory {trajectory.kind!r}: its section must subclass LeaderSection")
     if not hasattr(trajectory.params_type, "_fields"):
         raise TypeError(f"{name}: params_type must be a namedtuple class of its own")
-    owner = _BY_TYPE.get(trajectory.params_type)
+    owner = registry.trajectory_owner(trajectory.params_type)
     if owner is not None and owner.kind != trajectory.kind:
         raise ValueError(f"{name}: params_type {trajectory.params_type.__name__} is the bundle "
                          f"of trajectory {owner.kind!r} already")
     check_kernel(f"{name} (trajectory {trajectory.kind!r})", "kernel", trajectory.kernel(),
                  KERNEL, "a trajectory kernel")
-    unregister(trajectory.kind)
-    _TRAJECTORIES[trajectory.kind] = trajectory
-    _BY_TYPE[trajectory.params_type] = trajectory
-    register_leader_section(trajectory.kind, trajectory.section)
+    registry.add_trajectory(trajectory)
     return trajectory
 
 
 def unregister(kind: str) -> None:
     """Forget the trajectory ``kind`` (no error if none is registered)."""
-    old = _TRAJECTORIES.pop(kind, None)
-    if old is not None:
-        _BY_TYPE.pop(old.params_type, None)
-        unregister_leader_section(kind)
-
-
-def _builtin() -> None:
-    from quadpayload.core import builtin  # noqa: F401  (registers the package's trajectories)
+    registry.remove_trajectory(kind)
 
 
 def get(kind: str) -> Trajectory:
     """The registered trajectory named ``kind``."""
-    _builtin()
+    known = registry.trajectories()
     try:
-        return _TRAJECTORIES[kind]
+        return known[kind]
     except KeyError:
         raise KeyError(f"no trajectory named {kind!r}; registered: "
-                       f"{', '.join(_TRAJECTORIES)}") from None
+                       f"{', '.join(known)}") from None
 
 
 def kinds() -> tuple[str, ...]:
     """Kinds of the registered trajectories, in registration order."""
-    _builtin()
-    return tuple(_TRAJECTORIES)
+    return tuple(registry.trajectories())
 
 
 def trajectory_params(scenario):
@@ -123,7 +107,10 @@ def trajectory_params(scenario):
 
 def trajectory_of(params) -> Trajectory:
     """The trajectory whose parameter bundle ``params`` is (Python path)."""
-    return _BY_TYPE[type(params)]
+    owner = registry.trajectory_owner(type(params))
+    if owner is None:
+        raise KeyError(f"no registered trajectory has the bundle {type(params).__name__}")
+    return owner
 
 
 # --- the generic function: Python dispatch here, compile-time dispatch in the overload ----------
@@ -136,7 +123,7 @@ def leader_state(p, t, out):
 
 @overload(leader_state, jit_options=_INLINED)
 def _leader_state(p, t, out):
-    fn = _BY_TYPE[p.instance_class].kernel()
+    fn = registry.trajectory_owner(p.instance_class).kernel()
 
     def impl(p, t, out):
         fn(p, t, out)
