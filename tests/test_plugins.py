@@ -123,7 +123,7 @@ from dask.distributed import Client, LocalCluster
 from quadpayload.study.field.plan import plan_field
 from quadpayload.study.field.study import run_field_study
 plan = plan_field("small", controllers=("pd_hover", "pid"), axes_kept=("nominal",),
-                  repetitions=1, t_final=1.0)
+                  repetitions=1, t_final=1.0, gains="default")
 with LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
                   dashboard_address=None) as cluster, Client(cluster) as client:
     outcome = run_field_study(plan, sys.argv[1], scheduler=client, workers=1, progress=False,
