@@ -1,12 +1,19 @@
 """YAML input: PyYAML's safe loader, refusing a mapping that repeats a key (PyYAML keeps the last
-value silently, so a file with two ``sim:`` sections would lose the first)."""
+value silently, so a file with two ``sim:`` sections would lose the first).
+
+The parser is libyaml's where PyYAML was built with it (many times faster; scenarios are parsed
+every time a run's record is read) and PyYAML's own otherwise. Both hand the same events to the
+same Python constructor and resolver, so a text gives the same values either way."""
 
 from __future__ import annotations
 
 import yaml
 
 
-class _UniqueKeyLoader(yaml.SafeLoader):
+_SafeLoader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
+class _UniqueKeyLoader(_SafeLoader):
     pass
 
 
