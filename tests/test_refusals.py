@@ -134,3 +134,17 @@ def test_gains_that_cannot_exist_are_refused_at_load_time(overrides, message, tm
     with pytest.raises(ScenarioError) as info:
         load_scenario("paper-nsmc", overrides)
     assert message in str(info.value)
+
+
+def test_libyaml_and_pyyaml_read_every_shipped_scenario_alike():
+    # config.yamlio parses with libyaml where PyYAML has it; a scenario's values must not depend
+    # on whether an install has it (PyYAML's own parser is the reference)
+    import yaml
+
+    from quadpayload.config.scenario import resources, shipped_ids
+    from quadpayload.config.yamlio import load_yaml
+
+    folder = resources.files("quadpayload.config") / "scenarios"
+    for sid in shipped_ids():
+        text = (folder / f"{sid}.yaml").read_text()
+        assert load_yaml(text) == yaml.load(text, Loader=yaml.SafeLoader), sid  # noqa: S506

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import yaml
 
-
 _SafeLoader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
 
