@@ -430,3 +430,18 @@ def test_full_study_matches_the_stored_reference(tmp_path):
     size = sum(p.stat().st_size for p in out.rglob("*") if p.is_file())
     assert size <= 160e6, f"{size / 1e6:.0f} MB"
     assert load_result(out / "cable-nsmc").sizes["time"] == 12001
+
+
+def test_runs_that_compile_one_loop_share_a_signature():
+    # the pool runs the first run of each signature and holds the others until it is done
+    from quadpayload.config.scenario import load_scenario
+    from quadpayload.sim.simulation import compile_signature
+
+    def sig(sid, **over):
+        return compile_signature(load_scenario(sid, over))
+
+    assert sig("paper-nsmc") == sig("paper-nsmc", **CHATTER_OVERRIDES) \
+        == sig("paper-nsmc", **{"sim.t_final": 2.0})
+    assert sig("paper-nsmc") != sig("cable-nsmc")
+    assert sig("paper-nsmc") != sig("paper-smc-known")
+    assert sig("cable-nsmc") != sig("cable-nsmc", **{"sim.integrator": "rk45"})

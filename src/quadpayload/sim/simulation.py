@@ -104,6 +104,16 @@ def log_buffers(a: Assembly, n_log: int):
             np.zeros((n_log, a.n, a.sizes.d_width)))
 
 
+def compile_signature(s: Scenario) -> tuple:
+    """What a run of ``s`` compiles: its integrator and the numba types of its closed loop's
+    bundles (the parts, their parameter and work types). Runs with equal signatures share one
+    compiled loop, so a pool of workers need compile each signature only once."""
+    a = assemble(s)
+    typeof = integrator(a.cacheable).typeof_pyval
+    return (s.sim.integrator, a.cacheable,
+            *(typeof(x) for x in (a.loop, a.make_work(), a.sizes)))
+
+
 class Rk4Run:
     """One RK4 run: its bundles, log buffers and state, integrated in one call or in chunks
     by the compiled integrator (which releases the GIL), then its :class:`Result`."""

@@ -41,11 +41,13 @@ with its status (never an exception): it is saved, summarised and reported like 
 run that fails for another reason is reported with status ``error``.
 
 Speed: the first simulation of a process compiles the numba kernels (cached on disk after).
-With ``jobs > 1`` the main process compiles once on a tiny run, then forks a pool whose workers
-inherit the compiled kernels; each task simulates one run, saves it and draws its figures, and
-each comparison figure is one task. Figures are lean (decimated to ``viz.style.MAX_POINTS`` points
-per line) and the default per-run figure sets are chosen so that the whole default study stays
-within seconds once compiled; ``all_figures=True`` draws every figure of every run.
+With ``jobs > 1`` a pool of worker processes runs the tasks: each task simulates one run, saves
+it and draws its figures, and each comparison figure is one task. Runs that compile the same
+closed loop (:func:`~quadpayload.sim.simulation.compile_signature`) wait for the first of them,
+so the workers compile different loops side by side and none compiles one twice. Figures
+are lean (decimated to ``viz.style.MAX_POINTS`` points per line) and the default per-run
+figure sets are chosen so that the whole default study stays within seconds once compiled;
+``all_figures=True`` draws every figure of every run.
 """
 
 from __future__ import annotations
@@ -60,6 +62,7 @@ from pathlib import Path
 from typing import Any
 
 from quadpayload.config.scenario import load_scenario, scenario_yaml
+from quadpayload.sim.simulation import compile_signature
 from quadpayload.sim.store import package_version
 from quadpayload.study.records import RunRecord
 from quadpayload.study.reproduce.beyond import (
@@ -73,7 +76,7 @@ from quadpayload.study.reproduce.claims import evaluate_claims
 from quadpayload.study.reproduce.errata import BY_ID, Erratum
 from quadpayload.study.reproduce.report import write_report
 from quadpayload.study.reproduce.summary import summary_table_text
-from quadpayload.study.reproduce.tasks import compare_task, run_task, share_plotly_js, warm_up
+from quadpayload.study.reproduce.tasks import compare_task, run_task, share_plotly_js
 
 CHATTER_OVERRIDES: dict[str, Any] = {"sim.control": "sampled", "sim.control_rate": 100,
                                      "controller.gains": "paper-magnitudes",
@@ -312,9 +315,19 @@ def reproduce(out: str | Path, *, cable: bool = True, literal: bool = False,
                     problems += res["problems"]
                     bar.step(f"compare-{g}_{name}")
         else:
+            # the first run of each compiled loop goes first; the others of that loop follow
+            # it once it is done, and load what it compiled from the disk cache
+            signature = {s.run_id: compile_signature(scenarios[s.run_id]) for s in order}
+            followers: dict[tuple, list[RunSpec]] = {}
+            first: list[RunSpec] = []
+            for s in order:
+                # (a loop outside the disk cache is compiled by every worker that runs it)
+                if signature[s.run_id] in followers and signature[s.run_id][1]:
+                    followers[signature[s.run_id]].append(s)
+                else:
+                    followers[signature[s.run_id]] = []
+                    first.append(s)
             bar.note("compiling the kernels, or loading them from the cache")
-            timings["warm_up"] = warm_up(scenarios[order[0].run_id])
-            bar.note(f"kernels ready in {timings['warm_up']:.0f} s")
             import matplotlib.figure  # noqa: F401  (imported once, inherited by the workers)
             import plotly.io  # noqa: F401  (the viewers')
 
@@ -324,9 +337,13 @@ def reproduce(out: str | Path, *, cable: bool = True, literal: bool = False,
                 else None
             with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
                 futures: dict[Future, tuple[str, Any]] = {}
-                for s in order:
-                    futures[pool.submit(run_task, s, scenarios[s.run_id], str(out),
-                                        tuple(formats))] = ("run", s)
+
+                def submit_runs(runs: list[RunSpec]) -> None:
+                    for s in runs:
+                        futures[pool.submit(run_task, s, scenarios[s.run_id], str(out),
+                                            tuple(formats))] = ("run", s)
+
+                submit_runs(first)
                 while futures:
                     done, _ = wait(list(futures), return_when=FIRST_COMPLETED)
                     for fut in done:
@@ -344,6 +361,7 @@ def reproduce(out: str | Path, *, cable: bool = True, literal: bool = False,
                                        "problems": [f"compare-{what[0]}_{what[1]}: {exc}"]}
                         if kind == "run":
                             records_raw[what.run_id] = res
+                            submit_runs(followers.pop(signature[what.run_id], []))
                             bar.step(f"{what.run_id}: {res['status']}")
                             for g in ready_groups():
                                 for name in compare_jobs[g]:

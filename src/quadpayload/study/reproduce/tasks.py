@@ -1,7 +1,8 @@
 """The study's tasks, each run in a worker process (or inline with one job): simulate one run,
 save it, draw its figures and write its viewer (and, for the runs that have one, a short GIF)
 (:func:`run_task`); draw one comparison figure of a group
-(:func:`compare_task`); compile the kernels once before the pool forks (:func:`warm_up`).
+(:func:`compare_task`); compile or load the kernels on a few steps, timed apart from the run
+(:func:`warm_up`).
 A task returns plain data (it crosses the process boundary) and never raises for a failed run
 or figure: the failure is in what it returns."""
 
