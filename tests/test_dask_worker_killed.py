@@ -15,9 +15,11 @@ from distributed.diagnostics.plugin import WorkerPlugin
 from quadpayload.study.field.plan import plan_field
 from quadpayload.study.field.study import run_field_study
 
-# the field study's end-to-end check's tiny study (tests/test_field_study.py): 8 runs
+# the field study's end-to-end check's tiny study (tests/test_field_study.py), with the hand-set
+# gains only: 8 runs, 4 chunks of 2
 TINY = {"controllers": ("smc-unknown", "smc-unknown-st"),
-        "axes_kept": ("nominal", "rotor_fault"), "repetitions": 2, "t_final": 3.0}
+        "axes_kept": ("nominal", "rotor_fault"), "repetitions": 2, "t_final": 3.0,
+        "gains": "default"}
 
 
 class KillOnChunk(WorkerPlugin):

@@ -426,9 +426,10 @@ def test_full_study_matches_the_stored_reference(tmp_path):
         ref = list(csv.DictReader(fh))
     _same_table(_summary(out), ref)
     # the folder stays small (compressed logs, float32 diagnostics, one plotly.js) with every
-    # logged sample kept: the 120 s runs log 12001 samples
+    # logged sample kept: the 120 s runs log 12001 samples; 7.4 MB a run with 22 runs
     size = sum(p.stat().st_size for p in out.rglob("*") if p.is_file())
-    assert size <= 160e6, f"{size / 1e6:.0f} MB"
+    runs = len(study_runs())
+    assert size <= 7.5e6 * runs, f"{size / 1e6:.0f} MB for {runs} runs"
     assert load_result(out / "cable-nsmc").sizes["time"] == 12001
 
 
