@@ -85,6 +85,27 @@ def test_the_vector_environment_is_the_single_one_with_autoreset():
 
 
 @pytest.mark.slow   # compiles the stepped entry points
+def test_the_compiled_share_steps_as_the_python_loop_over_worlds():
+    # a thread steps its worlds in one compiled call (sim.engine.step_worlds); worlds whose parts
+    # are outside the disk cache go through a Python loop over the same two calls: bit for bit
+    # the same episodes, autoresets included
+    W, T = 4, 70
+    actions = np.random.default_rng(9).uniform(-1, 1, (T, W, 3, 4)).astype(np.float32)
+    episodes = []
+    for compiled_share in (True, False):
+        vec = gym.make_vec(ENV_ID, num_envs=W, overrides=SHORT, threads=2)
+        stepper = vec.unwrapped.episodes.worlds.stepper
+        steps = [vec.reset(seed=2)[0]]
+        if not compiled_share:
+            stepper.compiled_share = False   # the stepper keeps to its Python loop
+        steps += [vec.step(a)[:4] for a in actions]
+        assert (stepper.typed_rows is not None) == compiled_share
+        episodes.append(steps)
+    for k, (a, b) in enumerate(zip(*episodes, strict=True)):
+        assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True)), k
+
+
+@pytest.mark.slow   # compiles the stepped entry points
 @pytest.mark.parametrize("action", ["rotor_forces", "thrust_torques", "residual:nsmc",
                                     "residual:geometric"])
 def test_gymnasiums_checker_passes_every_action_type(action):

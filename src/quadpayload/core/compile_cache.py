@@ -80,7 +80,10 @@ def portable(numba_type) -> bool:
     cls = getattr(numba_type, "instance_class", None)
     if cls is not None and not portable_module(cls.__module__):
         return False
-    return all(portable(t) for t in getattr(numba_type, "types", ()))
+    inner = getattr(numba_type, "types", ())
+    if hasattr(numba_type, "item_type"):   # a typed List of them (sim.engine.step_worlds)
+        inner = (numba_type.item_type,)
+    return all(portable(t) for t in inner)
 
 
 class KernelCache(caching.FunctionCache):

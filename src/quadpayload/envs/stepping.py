@@ -4,6 +4,9 @@ controller's evaluation (sim/engine.py) for every active world, on a pool of thr
 As in a batch (sim/batch.py), the compiled calls release the GIL and each thread steps one
 contiguous share of the worlds; a world's calls are the same whether it is stepped alone or
 beside others, so a world of the vector environment equals the single environment bit for bit.
+A thread steps its share in one compiled call (``sim.engine.step_worlds``) over a typed List
+of the worlds' arguments; worlds whose parts are outside the disk cache are stepped from a
+Python loop over the same two calls.
 """
 
 from __future__ import annotations
@@ -13,7 +16,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 
 from quadpayload.core import layout as L
-from quadpayload.sim.engine import entry_point
+from quadpayload.sim.engine import entry_point, set_world_row, step_worlds, world_rows
 
 
 def world_row(run) -> tuple:
@@ -28,12 +31,21 @@ class Stepper:
     def __init__(self, n_worlds: int, threads: int, sample_every: int, n_steps: int,
                  cacheable: bool):
         self.rows: list[tuple | None] = [None] * n_worlds
+        self.typed_rows = None  # the rows as a typed List, from the first step
         self.sample_every = sample_every
         self.n_steps = n_steps
         self.cacheable = cacheable
+        # a share of worlds in one compiled call, which calls the disk-cached integrator
+        self.compiled_share = cacheable
         self.rk4 = self.evaluate = None  # the compiled code, resolved at the first step
         self.threads = max(1, min(int(threads), n_worlds))
         self.pool = ThreadPoolExecutor(self.threads - 1) if self.threads > 1 else None
+
+    def set_row(self, w: int, row: tuple) -> None:
+        """World ``w``'s integrator arguments (:func:`world_row`), at each of its resets."""
+        self.rows[w] = row
+        if self.typed_rows is not None:
+            set_world_row(self.typed_rows, w, row)
 
     def step(self, steps: np.ndarray, codes: np.ndarray, active: np.ndarray) -> None:
         """Advance each active world w from ``steps[w]`` by one control period (to ``n_steps``
@@ -42,14 +54,15 @@ class Stepper:
         ws = np.flatnonzero(active)
         if self.rk4 is None and ws.size:
             self._resolve(self.rows[ws[0]])
+        share = self._share if self.typed_rows is None else self._share_compiled
         if self.pool is None or ws.size < 2:
-            self._share(ws, steps, codes)
+            share(ws, steps, codes)
             return
         k = min(self.threads, ws.size)
         shares = [ws[i * ws.size // k:(i + 1) * ws.size // k] for i in range(k)]
         # the calling thread steps the first share itself: one hand-over fewer per step
-        others = [self.pool.submit(self._share, share, steps, codes) for share in shares[1:]]
-        self._share(shares[0], steps, codes)
+        others = [self.pool.submit(share, part, steps, codes) for part in shares[1:]]
+        share(shares[0], steps, codes)
         for f in others:
             f.result()
 
@@ -63,6 +76,13 @@ class Stepper:
             log_diag, log_idx, False))
         self.evaluate = entry_point("evaluate_sample", self.cacheable,
                                     (y, 0.0, dt, 0, loop, work, sizes))
+        if self.compiled_share and all(r is not None for r in self.rows):
+            self.typed_rows = world_rows(self.rows[0], len(self.rows))
+            for w, r in enumerate(self.rows[1:], 1):
+                set_world_row(self.typed_rows, w, r)
+
+    def _share_compiled(self, ws, steps, codes) -> None:
+        step_worlds(self.typed_rows, ws, steps, codes, self.sample_every, self.n_steps)
 
     def _share(self, ws, steps, codes) -> None:
         rk4, evaluate, every, n_steps = self.rk4, self.evaluate, self.sample_every, self.n_steps

@@ -88,7 +88,7 @@ class Worlds:
         self.codes[w] = (L.ST_COMPLETED, -1, -1)
         compiled("evaluate_sample", self.cacheable)(run.y, 0.0, s.sim.dt, 0, run.assembly.loop,
                                                     run.work, run.assembly.sizes)
-        self.stepper.rows[w] = world_row(run)
+        self.stepper.set_row(w, world_row(run))
 
     def step(self, active: np.ndarray) -> None:
         """Advance the ``active`` worlds (W,) bool by one control period (on the stepper's

@@ -35,7 +35,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
+from numba.typed import List
 
+from quadpayload.core import compile_cache
 from quadpayload.core import layout as L
 from quadpayload.core.dispatch import (
     actuate,
@@ -385,6 +388,53 @@ integrate_rk4 = _COMPILED["integrate_rk4", True]
 closed_loop_rhs = _COMPILED["closed_loop_rhs", True]
 log_sample = _COMPILED["log_sample", True]
 evaluate_sample = _COMPILED["evaluate_sample", True]
+
+
+def _step_worlds(rows, ws, steps, codes, sample_every, n_steps):
+    """One control period of the worlds ``ws`` (quadpayload.envs): world w's integrator call
+    from ``steps[w]`` (to ``n_steps`` at most), then its controller's evaluation at the new step
+    unless the run ended there or diverged, exactly as the two calls from Python would make
+    them; ``steps`` and ``codes`` (W, 3: status, quad, state) are updated in place. ``rows`` is
+    a ``numba.typed.List`` of the worlds' integrator arguments (envs.stepping.world_row): one
+    call unboxes it once, where a call per world unboxes the ~200 arrays of its bundles again
+    (about a third of what a control period of three quads computes)."""
+    for i in range(ws.shape[0]):
+        w = ws[i]
+        y, dt, log_every, loop, work, sizes, log_t, log_y, log_diag, log_idx = rows[w]
+        begin = steps[w]
+        end = min(begin + sample_every, n_steps)
+        # no control delay: environments refuse one (envs.episodes.environment_scenario)
+        code, quad, state, at = integrate_rk4(y, 0.0, dt, begin, end, sample_every, 0,
+                                              log_every, loop, work, sizes, log_t, log_y,
+                                              log_diag, log_idx, end == n_steps)
+        steps[w] = at
+        codes[w, 0] = code
+        codes[w, 1] = quad
+        codes[w, 2] = state
+        if code == L.ST_COMPLETED and end < n_steps:
+            evaluate_sample(y, 0.0, dt, end, loop, work, sizes)
+
+
+def _world_rows(row, n):
+    """A typed List of ``n`` copies of ``row`` (every world's place, filled at its reset)."""
+    rows = List()
+    for _ in range(n):
+        rows.append(row)
+    return rows
+
+
+def _set_world_row(rows, w, row):
+    rows[w] = row
+
+
+# a typed List is reference-counted, so these keep numba's reference counting (the kernels they
+# call do not), and are cached on the kernel sources' hash like them: the List is made and
+# written only here, since its own Python methods compile for its item type in every process
+# (seconds for a loop's bundles). They call the cached integrator: worlds whose parts are
+# outside the disk cache are stepped from Python (envs.stepping.Stepper).
+step_worlds, world_rows, set_world_row = (
+    compile_cache.enable(njit(nogil=True, cache=False)(fn))
+    for fn in (_step_worlds, _world_rows, _set_world_row))
 
 
 def compiled(name: str, cacheable: bool):
