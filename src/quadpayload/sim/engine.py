@@ -431,9 +431,10 @@ def _set_world_row(rows, w, row):
 # call do not), and are cached on the kernel sources' hash like them: the List is made and
 # written only here, since its own Python methods compile for its item type in every process
 # (seconds for a loop's bundles). They call the cached integrator: worlds whose parts are
-# outside the disk cache are stepped from Python (envs.stepping.Stepper).
+# outside the disk cache are stepped from Python (envs.stepping.Stepper). ``forceinline`` is
+# pinned as in every kernel (core.numerics.kernel).
 step_worlds, world_rows, set_world_row = (
-    compile_cache.enable(njit(nogil=True, cache=False)(fn))
+    compile_cache.enable(njit(nogil=True, cache=False, forceinline=False)(fn))
     for fn in (_step_worlds, _world_rows, _set_world_row))
 
 
