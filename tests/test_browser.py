@@ -23,9 +23,10 @@ from quadpayload.study.reproduce.study import reproduce
 
 pytest.importorskip("websocket", reason="websocket-client (the 'test' extra) drives Chromium")
 EXECUTABLE = find_browser()
-pytestmark = pytest.mark.skipif(
+# every check drives a headless Chromium over a study's report or viewer, end to end
+pytestmark = [pytest.mark.slow, pytest.mark.skipif(
     EXECUTABLE is None, reason="no Chromium on PATH: .ci/run installs Debian's 'chromium' "
-                               "(apt-get install -y chromium)")
+                               "(apt-get install -y chromium)")]
 
 RUN = "cable-nsmc"
 # a run beyond the paper on the same compiled kernels: its claim is evaluated and linked
@@ -126,7 +127,6 @@ def _box(page, selector: str) -> dict:
                          f"width: r.width, height: r.height}}; }})()")
 
 
-@pytest.mark.slow   # the viewer in a headless browser
 def test_viewer_draws_the_ground_the_design_and_the_tensions(study, page):
     page.open((study / RUN / "view.html").as_uri())
     page.wait_until(f"{SCENE} && {SCENE}._fullLayout && "
@@ -148,7 +148,6 @@ def test_viewer_draws_the_ground_the_design_and_the_tensions(study, page):
     assert page.errors() == []
 
 
-@pytest.mark.slow   # drives the viewer's time slider in the browser, frame by frame
 def test_viewer_slider_changes_the_scene(study, page):
     page.open((study / RUN / "view.html").as_uri())
     page.wait_until(f"{SCENE} && {SCENE}._fullLayout && "

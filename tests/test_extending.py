@@ -46,6 +46,7 @@ def hover_run(pd_hover):
     return qp.simulate(qp.load_scenario("cable-smc-known", HOVER))
 
 
+@pytest.mark.slow   # compiles the example's own loop (a 12 s run)
 def test_hovers_with_the_payload(hover_run):
     r = hover_run
     assert r.completed, r.message
@@ -82,6 +83,7 @@ def test_a_bundle_field_that_names_nothing_is_refused_naming_the_part(pd_hover):
         Bad().params(qp.load_scenario("cable-smc-known", HOVER), {})
 
 
+@pytest.mark.slow   # compiles the example's own loop and its batch
 def test_batch_equals_simulate(pd_hover, hover_run):
     s = hover_run.scenario
     other = qp.load_scenario("cable-smc-known", {**HOVER, "controller.kd": 3.0})
@@ -112,6 +114,7 @@ def test_sweep_and_plot(pd_hover, hover_run, tmp_path):
     assert not any("surfaces" in n for n in names)   # a PD controller has no sliding surfaces
 
 
+@pytest.mark.slow   # compiles the example's own conformance loops
 def test_conformance(pd_hover):
     passed = qp.check_controller("pd_hover", plants=("cable",))
     assert any("batch == simulate" in p for p in passed)
