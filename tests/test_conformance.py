@@ -10,8 +10,9 @@ from quadpayload.core import stages
 from quadpayload.sim.check import ConformanceError
 
 # parts whose checks the default suite runs; a controller's or an actuator's check compiles
-# the part on every plant it applies to (about 10 s a part from cold): under -m slow
-FAST_PARTS = {"controller": (), "plant": stages.kinds("plant"), "actuators": ()}
+# the part on every plant it applies to (about 10 s a part from cold), a payload plant's its
+# own loops (about 5 s each after the main job): under -m slow
+FAST_PARTS = {"controller": (), "plant": ("paper",), "actuators": ()}
 
 
 def kinds(stage: str) -> list:
