@@ -18,7 +18,6 @@ from collections import namedtuple
 import numpy as np
 
 from quadpayload.core import layout as L
-from quadpayload.core.dispatch import reference
 from quadpayload.core.formation import (
     formation_angles,
     formation_offsets,
@@ -107,19 +106,18 @@ def payload_references(s, times: np.ndarray, start: np.ndarray | None = None) ->
     context["payload_row"] = True  # on a plant without a payload too: where it would be
     if start is not None:
         context["payload_start"] = start
-    p = get("reference", s.reference.kind).params(s, context)
+    part = get("reference", s.reference.kind)
+    p = part.params(s, context)
+    fn = part.reference_kernel()  # what dispatch.reference calls, looked up once
     n = s.formation.n
     out = np.zeros((times.size, n + 1, L.NREF))
-    _references_at(p, times, out)
+    if times.size and hasattr(fn, "compile"):   # not under NUMBA_DISABLE_JIT
+        # its compiled code for these argument types, called without the dispatcher's type
+        # resolution at every sample (0.8 us a call against 7.7; a 120 s run logs 12001)
+        fn = fn.compile(tuple(fn.typeof_pyval(a) for a in (p, float(times[0]), out[0])))
+    for k, t in enumerate(times):
+        fn(p, t, out[k])
     return out[:, n].copy()
-
-
-@kernel()
-def _references_at(p, times, out):
-    """The reference stage's output ``out[k]`` (N + 1, NREF) at each of ``times`` (T,), in one
-    compiled loop over the kernel the integrator calls (a 120 s run logs 12001 samples)."""
-    for k in range(times.shape[0]):
-        reference(p, times[k], out[k])
 
 
 @kernel(forceinline=True)
