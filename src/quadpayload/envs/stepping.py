@@ -37,7 +37,8 @@ class Stepper:
         self.cacheable = cacheable
         # a share of worlds in one compiled call, which calls the disk-cached integrator
         self.compiled_share = cacheable
-        self.rk4 = self.evaluate = None  # the compiled code, resolved at the first step
+        self.share = None  # how a share of the worlds is stepped, resolved at the first step
+        self.rk4 = self.evaluate = None  # the Python loop's compiled code
         self.threads = max(1, min(int(threads), n_worlds))
         self.pool = ThreadPoolExecutor(self.threads - 1) if self.threads > 1 else None
 
@@ -52,9 +53,9 @@ class Stepper:
         at most), then evaluate its controller at the new step unless it ended there or
         diverged; ``steps`` and ``codes`` (W, 3: status, quad, state) are updated in place."""
         ws = np.flatnonzero(active)
-        if self.rk4 is None and ws.size:
+        if self.share is None and ws.size:
             self._resolve(self.rows[ws[0]])
-        share = self._share if self.typed_rows is None else self._share_compiled
+        share = self.share
         if self.pool is None or ws.size < 2:
             share(ws, steps, codes)
             return
@@ -67,8 +68,15 @@ class Stepper:
             f.result()
 
     def _resolve(self, row) -> None:
-        """The compiled code of the worlds' integrator and evaluation (every world of one
-        scenario has the same argument types)."""
+        """How a share is stepped: in one compiled call over the worlds' rows as a typed List,
+        or from Python through the compiled code of the worlds' integrator and evaluation
+        (every world of one scenario has the same argument types)."""
+        if self.compiled_share and all(r is not None for r in self.rows):
+            self.typed_rows = world_rows(self.rows[0], len(self.rows))
+            for w, r in enumerate(self.rows[1:], 1):
+                set_world_row(self.typed_rows, w, r)
+            self.share = self._share_compiled
+            return
         y, dt, log_every, loop, work, sizes, log_t, log_y, log_diag, log_idx = row
         every = self.sample_every
         self.rk4 = entry_point("integrate_rk4", self.cacheable, (
@@ -76,10 +84,7 @@ class Stepper:
             log_diag, log_idx, False))
         self.evaluate = entry_point("evaluate_sample", self.cacheable,
                                     (y, 0.0, dt, 0, loop, work, sizes))
-        if self.compiled_share and all(r is not None for r in self.rows):
-            self.typed_rows = world_rows(self.rows[0], len(self.rows))
-            for w, r in enumerate(self.rows[1:], 1):
-                set_world_row(self.typed_rows, w, r)
+        self.share = self._share
 
     def _share_compiled(self, ws, steps, codes) -> None:
         step_worlds(self.typed_rows, ws, steps, codes, self.sample_every, self.n_steps)
