@@ -3,17 +3,21 @@ and the time of ``gymnasium.make`` in machine units.
 
 Usage::
 
-    python benchmarks/bench_envs.py                    # 64 worlds, 1 s episodes, 2 threads
+    python benchmarks/bench_envs.py                    # 64 worlds, 1 s and 10 s episodes
     python benchmarks/bench_envs.py --worlds 16 --t-final 0.5 --rounds 1
 
 For ``field-nsmc`` (3 quads, rotors, mocap sensing, Dryden wind) at 100 Hz control, ``--worlds``
 worlds seeded 0, 1, ...: the batch kernel integrating them to ``--t-final``
 (:func:`quadpayload.sim.batch.integrate_all`, bundles prepared beforehand), the vector
 environment (``gymnasium.make_vec``) stepping them with the zero residual (the same closed
-loop) to the end of the episode, and ``gymnasium.vector.SyncVectorEnv`` over as many single
-environments doing the same. Timed: the integration or the steps alone (resets and bundles
-excluded), best of ``--rounds`` alternating rounds (SyncVectorEnv once), compilation excluded
-by a warm-up. Printed: each wall time and the same-run ratios. Then ``gymnasium.make`` of the
+loop) to the end of the episode, with the run's terminations (divergence only, as the batch
+kernel: ``envs.policy.RUN_TERMINATIONS``), and ``gymnasium.vector.SyncVectorEnv`` over as many
+single environments doing the same. Each of ``--t-final`` (comma-separated episode lengths)
+is measured on its own; an episode's end costs each world its outcome measures (``info``), so
+the shorter the episode, the larger that share. Timed: the integration or the steps alone
+(resets and bundles excluded), best of ``--rounds`` alternating rounds (SyncVectorEnv once),
+compilation excluded by a warm-up. Printed: each wall time and the same-run ratios, and the
+vector env's last step (every world's end info) alone. Then ``gymnasium.make`` of the
 environment once compiled (best of 5) over the machine unit measured in the same run.
 """
 
@@ -43,22 +47,54 @@ def time_batch(overrides: dict, worlds: int, threads: int) -> float:
     return wall
 
 
-def time_episode(env, worlds: int) -> float:
+def time_episode(env, worlds: int) -> tuple[float, float]:
+    """(wall time of one episode's steps, of its last step alone: every world's end info)."""
     env.reset(seed=0)
     zero = np.zeros((worlds,) + env.single_action_space.shape, np.float32)
     t0 = time.perf_counter()
     while True:
+        t_last = time.perf_counter()
         _, _, term, trunc, _ = env.step(zero)
         if (term | trunc).all():
             break
         assert not (term | trunc).any(), "a world ended early"
-    return time.perf_counter() - t0
+    end = time.perf_counter()
+    return end - t0, end - t_last
+
+
+def measure(gym, env_id, t_final: float, args) -> None:
+    from quadpayload.envs.policy import RUN_TERMINATIONS
+    from quadpayload.envs.transport import TransportEnv
+
+    overrides = {"sim.t_final": t_final, "sim.control_rate": 100.0}
+    vec = gym.make_vec(env_id, num_envs=args.worlds, overrides=overrides,
+                       threads=args.threads, termination=RUN_TERMINATIONS)
+    time_batch(overrides, 2, args.threads)     # warm-up: compiled code loaded
+    time_episode(vec, args.worlds)
+    batch, vector = [], []
+    for _ in range(args.rounds):
+        batch.append(time_batch(overrides, args.worlds, args.threads))
+        vector.append(time_episode(vec, args.worlds))
+    vec.close()
+    sync_env = gym.vector.SyncVectorEnv(
+        [lambda: TransportEnv(overrides=overrides, termination=RUN_TERMINATIONS)] * args.worlds,
+        autoreset_mode=gym.vector.AutoresetMode.NEXT_STEP)
+    sync, _ = time_episode(sync_env, args.worlds)
+    tb = min(batch)
+    tv, t_end = min(vector)
+    print(f"{args.worlds} worlds of 3 quads, {t_final:g} s at 100 Hz control, "
+          f"{args.threads} threads (load average {os.getloadavg()[0]:.1f})")
+    print(f"  batch kernel (integrate_all)   {tb:7.3f} s")
+    print(f"  vector env (make_vec)          {tv:7.3f} s   {tb / tv:.2f}x the batch kernel "
+          f"(its last step, every world's end info: {t_end:.3f} s; without it "
+          f"{tb / (tv - t_end):.2f}x)")
+    print(f"  SyncVectorEnv of single envs   {sync:7.3f} s   vector env {sync / tv:.1f}x faster")
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--worlds", type=int, default=64)
-    ap.add_argument("--t-final", type=float, default=1.0)
+    ap.add_argument("--t-final", default="1,10", help="comma-separated episode lengths [s]")
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--rounds", type=int, default=2)
     args = ap.parse_args()
@@ -66,27 +102,9 @@ def main() -> None:
 
     import quadpayload.envs  # noqa: F401  (registers quadpayload/Transport-v0)
     from quadpayload.envs import ENV_ID
-    from quadpayload.envs.transport import TransportEnv
 
-    overrides = {"sim.t_final": args.t_final, "sim.control_rate": 100.0}
-    vec = gym.make_vec(ENV_ID, num_envs=args.worlds, overrides=overrides,
-                       threads=args.threads)
-    time_batch(overrides, 2, args.threads)     # warm-up: compiled code loaded
-    time_episode(vec, args.worlds)
-    batch, vector = [], []
-    for _ in range(args.rounds):
-        batch.append(time_batch(overrides, args.worlds, args.threads))
-        vector.append(time_episode(vec, args.worlds))
-    sync_env = gym.vector.SyncVectorEnv([lambda: TransportEnv(overrides=overrides)]
-                                        * args.worlds, autoreset_mode=gym.vector.AutoresetMode
-                                        .NEXT_STEP)
-    sync = time_episode(sync_env, args.worlds)
-    tb, tv = min(batch), min(vector)
-    print(f"{args.worlds} worlds of 3 quads, {args.t_final:g} s at 100 Hz control, "
-          f"{args.threads} threads (load average {os.getloadavg()[0]:.1f})")
-    print(f"  batch kernel (integrate_all)   {tb:7.3f} s")
-    print(f"  vector env (make_vec)          {tv:7.3f} s   {tb / tv:.2f}x the batch kernel")
-    print(f"  SyncVectorEnv of single envs   {sync:7.3f} s   vector env {sync / tv:.1f}x faster")
+    for t_final in (float(t) for t in args.t_final.split(",")):
+        measure(gym, ENV_ID, t_final, args)
     makes = []
     for _ in range(5):
         t0 = time.perf_counter()

@@ -22,8 +22,9 @@ from quadpayload.core.plugins import from_plugin, plugin_source_files
 
 _PACKAGE = Path(__file__).resolve().parent.parent
 
-# the files whose source a compiled kernel may hold: every module of core/ and the engine
-KERNEL_SOURCES = ("core", "sim/engine.py")
+# the files whose source a compiled kernel may hold: every module of core/, the engine and the
+# environments' observation and reward kernels
+KERNEL_SOURCES = ("core", "sim/engine.py", "envs/observations.py", "envs/rewards.py")
 
 
 def kernel_source_files(package: Path = _PACKAGE) -> list[Path]:

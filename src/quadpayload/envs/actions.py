@@ -106,11 +106,6 @@ class ActionMap:
         return np.stack(rotor_inputs.py_func(forces[..., 0], forces[..., 1], forces[..., 2],
                                              forces[..., 3], self), axis=-1)
 
-    def normalised(self, u: np.ndarray) -> np.ndarray:
-        """u (..., N, 4) as thrust_torques actions (the observation of the controller's own
-        command)."""
-        return u / self.half_ranges - np.array([1.0, 0.0, 0.0, 0.0])
-
 
 def checked(action, shape: tuple[int, ...], kind: str) -> np.ndarray:
     """``action`` as a float64 array of ``shape``, refused (ValueError) when of another shape or

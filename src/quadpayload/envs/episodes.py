@@ -20,17 +20,20 @@ from quadpayload.envs.actions import (
 )
 from quadpayload.envs.observations import OBS_WIDTH, observe
 from quadpayload.envs.rewards import (
+    WHY,
     RewardWeights,
     Terminations,
     configured,
     evaluate,
     separation_limit,
+    weight_vector,
 )
 from quadpayload.envs.worlds import Worlds
 
 DEFAULT_SCENARIO = "field-nsmc"
 DEFAULT_ACTION = "residual:nsmc"
 DEFAULT_CONTROL_RATE = 100.0
+WHY_TEXT = np.array(WHY, dtype=object)   # the reward's termination codes as their reasons
 
 
 def environment_scenario(scenario, overrides, action: str, control_rate: float | None):
@@ -90,6 +93,8 @@ class Episodes:
         self.weights = configured(RewardWeights, reward, "reward")
         self.terminations = configured(Terminations, termination, "termination")
         self.d_safe = separation_limit(self.terminations, self.scenario)
+        self.weight_vector = weight_vector(self.weights)
+        self.half_ranges = self.actions.half_ranges
         self.worlds = Worlds(self.scenario, n_worlds, threads)
         self.n = self.worlds.n
         W = self.worlds.n_worlds
@@ -108,21 +113,18 @@ class Episodes:
         self._observe(np.array([w]))
 
     def _observe(self, ws: np.ndarray) -> None:
-        if ws.size == 0:
-            return
+        """The observations of the worlds ``ws`` just sampled: what their sensors measured,
+        with their controllers' new commands."""
         wd = self.worlds
-        self.command[ws] = self.actions.normalised(wd.u_held[ws])
-        self.obs[ws] = observe(wd.measured()[ws], wd.ref[ws], self.command[ws], self.n,
-                               wd.has_payload)
+        observe(ws, wd.measured_rows(), wd.ref, wd.u_held, self.half_ranges, True, self.n,
+                wd.has_payload, self.command, self.obs)
 
     def _observe_end(self, ws: np.ndarray) -> None:
         """The observation of an episode's last state: no sample is taken there, so the true
         state under the last reference and command."""
-        if ws.size == 0:
-            return
         wd = self.worlds
-        self.obs[ws] = observe(wd.true_plant()[ws], wd.ref[ws], self.command[ws], self.n,
-                               wd.has_payload)
+        observe(ws, wd.y, wd.ref, wd.u_held, self.half_ranges, False, self.n, wd.has_payload,
+                self.command, self.obs)
 
     def step(self, actions: np.ndarray, active: np.ndarray):
         """Apply ``actions`` (W, N, 4) to the active worlds and advance them one control period.
@@ -134,21 +136,23 @@ class Episodes:
         a_clipped = np.clip(a, -1.0, 1.0)
         wd.u_held[ws] = self.actions.inputs(a_clipped[ws], wd.u_held[ws])
         wd.step(active)
-        reward, terminated, why = evaluate(wd.true_plant(), wd.ref, a_clipped, self.a_before,
-                                           self.n, wd.has_payload, self.weights,
-                                           self.terminations, self.d_safe)
+        reward = np.zeros(self.n_worlds)
+        code = np.zeros(self.n_worlds, dtype=np.int64)
+        t = self.terminations
+        evaluate(ws, wd.y, wd.ref, a_clipped, self.a_before, self.n, wd.has_payload,
+                 self.weight_vector, t.ground_tolerance_m, t.payload_error_bound_m, self.d_safe,
+                 reward, code)
+        why = WHY_TEXT[code]
+        terminated = code != 0
         for w in ws[wd.codes[ws, 0] != L.ST_COMPLETED]:   # diverged
             terminated[w] = True
             why[w] = wd.status(w).message(wd.has_payload)
         truncated = (wd.steps >= wd.n_steps) & ~terminated
+        truncated[~np.asarray(active, bool)] = False
         self.a_before[ws] = a_clipped[ws]
         ended = terminated[ws] | truncated[ws]
         self._observe(ws[~ended])
         self._observe_end(ws[ended])
-        idle = ~np.asarray(active, bool)
-        reward[idle] = 0.0
-        terminated[idle] = False
-        truncated[idle] = False
         return reward, terminated, truncated, why
 
     def end_info(self, w: int, why: str) -> dict:

@@ -14,11 +14,13 @@ the payload's error exceeds ``payload_error_bound_m``; it is truncated at ``sim.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
 from quadpayload.core import layout as L
+from quadpayload.core.numerics import kernel
 from quadpayload.sim.metrics import safety_distance
 
 ERROR_SCALE_M = 1.0   # the tracking bonuses' length scale [m]
@@ -59,33 +61,73 @@ def separation_limit(t: Terminations, scenario) -> float:
             else t.separation_m)
 
 
-def pair_distances(q: np.ndarray) -> np.ndarray:
-    """(W, P) distances of every pair i < j of quad positions ``q`` (W, N, 3)."""
-    i, j = np.triu_indices(q.shape[1], 1)
-    return np.linalg.norm(q[:, i] - q[:, j], axis=-1)
+# why an episode terminated (reward's ``why`` codes), by rising precedence: a later test
+# overrides an earlier one
+WHY = ("", "payload error beyond its bound", "quads closer than the safety distance",
+       "ground contact")
+WHY_PAYLOAD, WHY_CLOSE, WHY_GROUND = 1, 2, 3
 
 
-def evaluate(plant: np.ndarray, ref: np.ndarray, a: np.ndarray, a_before: np.ndarray, n: int,
-             has_payload: bool, w: RewardWeights, t: Terminations, d_safe: float):
-    """(reward (W,), terminated (W,), why (W,) str) of the true plant states (W, n_plant),
-    reference rows (W, N + 1, NREF) and normalised actions (W, N, 4)."""
-    q = plant[:, :L.NX * n].reshape(plant.shape[0], n, L.NX)[..., 0:3]
-    slot = np.linalg.norm(q - ref[:, :n, L.R_POS:L.R_POS + 3], axis=-1).mean(axis=1)
-    if has_payload:
-        payload = np.linalg.norm(plant[:, L.NX * n: L.NX * n + 3]
-                                 - ref[:, n, L.R_POS:L.R_POS + 3], axis=-1)
-    else:
-        payload = np.zeros(plant.shape[0])
-    d = pair_distances(q)
-    spaced = d.shape[1] and d_safe > 0.0   # a limit of 0 turns the separation terms off
-    crowding = np.maximum(0.0, 1.0 - d / d_safe).sum(axis=1) if spaced else 0.0
-    reward = (w.alive + w.payload * np.exp(-payload / ERROR_SCALE_M)
-              + w.formation * np.exp(-slot / ERROR_SCALE_M) - w.separation * crowding
-              - w.effort * (a ** 2).mean(axis=(1, 2))
-              - w.smoothness * ((a - a_before) ** 2).mean(axis=(1, 2)))
-    why = np.full(plant.shape[0], "", dtype=object)
-    too_close = (d < d_safe).any(axis=1) if spaced else np.zeros(plant.shape[0], bool)
-    why[payload > t.payload_error_bound_m] = "payload error beyond its bound"
-    why[too_close] = "quads closer than the safety distance"
-    why[(q[..., 2] < -t.ground_tolerance_m).any(axis=1)] = "ground contact"
-    return reward, why != "", why
+def weight_vector(w: RewardWeights) -> np.ndarray:
+    """The weights as the kernel's array (alive, payload, formation, separation, effort,
+    smoothness)."""
+    return np.array([getattr(w, f.name) for f in fields(RewardWeights)])
+
+
+@kernel(forceinline=False)
+def evaluate(ws, plant, ref, a, a_before, n, has_payload, weights, ground_tolerance,
+             payload_bound, d_safe, reward, why):
+    """For each world w of ``ws``: ``reward[w]`` and the termination code ``why[w]`` (0: none,
+    else an index into :data:`WHY`) of the true plant state ``plant[w]`` (its first n_plant
+    values), the reference rows ``ref[w]`` (N + 1, NREF) and the clipped normalised actions
+    ``a[w]`` (N, 4) after ``a_before[w]``. A ``d_safe`` of 0 turns the separation terms off."""
+    alive, w_payload, w_formation, w_separation, w_effort, w_smoothness = (
+        weights[0], weights[1], weights[2], weights[3], weights[4], weights[5])
+    for k in range(ws.shape[0]):
+        w = ws[k]
+        y = plant[w]
+        slot = 0.0
+        grounded = False
+        for i in range(n):
+            r = ref[w, i]
+            e2 = 0.0
+            for j in range(3):
+                e2 += (y[L.NX * i + j] - r[L.R_POS + j]) ** 2
+            slot += math.sqrt(e2)
+            grounded = grounded or y[L.NX * i + 2] < -ground_tolerance
+        slot /= n
+        payload = 0.0
+        if has_payload:
+            e2 = 0.0
+            for j in range(3):
+                e2 += (y[L.NX * n + j] - ref[w, n, L.R_POS + j]) ** 2
+            payload = math.sqrt(e2)
+        crowding = 0.0
+        close = False
+        if d_safe > 0.0:
+            for i in range(n):
+                for m in range(i + 1, n):
+                    d2 = 0.0
+                    for j in range(3):
+                        d2 += (y[L.NX * i + j] - y[L.NX * m + j]) ** 2
+                    d = math.sqrt(d2)
+                    crowding += max(0.0, 1.0 - d / d_safe)
+                    close = close or d < d_safe
+        effort = 0.0
+        change = 0.0
+        for i in range(n):
+            for j in range(4):
+                effort += a[w, i, j] ** 2
+                change += (a[w, i, j] - a_before[w, i, j]) ** 2
+        reward[w] = (alive + w_payload * math.exp(-payload / ERROR_SCALE_M)
+                     + w_formation * math.exp(-slot / ERROR_SCALE_M)
+                     - w_separation * crowding - w_effort * effort / (4 * n)
+                     - w_smoothness * change / (4 * n))
+        code = 0
+        if payload > payload_bound:
+            code = WHY_PAYLOAD
+        if close:
+            code = WHY_CLOSE
+        if grounded:
+            code = WHY_GROUND
+        why[w] = code

@@ -102,10 +102,10 @@ class Worlds:
             return RunStatus()
         return RunStatus(code, quad, state, int(self.steps[w]) * self.scenario.sim.dt)
 
-    def measured(self) -> np.ndarray:
-        """(W, n_plant) the plant state each world's controller measured at its last sample
-        (the true state where the sensors pass it through)."""
-        return self.y[:, :self.n_plant] if self.sense_passthrough else self.meas[:, :self.n_plant]
+    def measured_rows(self) -> np.ndarray:
+        """(W, >= n_plant) rows that begin with the plant state each world's controller
+        measured at its last sample (the true state where the sensors pass it through)."""
+        return self.y if self.sense_passthrough else self.meas
 
     def close(self) -> None:
         self.stepper.close()

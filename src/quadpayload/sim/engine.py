@@ -33,6 +33,7 @@ a status naming the quad, the state and the time; the logs stop at the last fini
 from __future__ import annotations
 
 import math
+import types
 
 import numpy as np
 from numba import njit
@@ -390,6 +391,28 @@ log_sample = _COMPILED["log_sample", True]
 evaluate_sample = _COMPILED["evaluate_sample", True]
 
 
+def _own_copy(fn, name: str):
+    """``fn`` under the name ``name``: numba names a function's disk-cache file after its
+    qualified name and keys an entry by signature and bytecode only, so a second dispatcher of
+    the same function with other options needs a name of its own not to load the first's
+    code."""
+    copy = types.FunctionType(fn.__code__, fn.__globals__, name, fn.__defaults__,
+                              fn.__closure__)
+    copy.__qualname__ = name
+    copy.__doc__ = fn.__doc__
+    return copy
+
+
+# the integrator and the evaluation as the environments' step calls them: inlined by LLVM into
+# the step's loop over worlds, so a call passes no bundles by value (a loop's ~200 arrays at
+# every call: the step took 0.79x the batch kernel's time per control period with the calls,
+# 0.85x inlined, single thread, bit for bit the same states)
+_integrate_rk4_stepped, _evaluate_sample_stepped = (
+    kernel(nogil=True, forceinline=True)(_own_copy(fn, name))
+    for fn, name in ((_integrate_rk4, "_integrate_rk4_stepped"),
+                     (_evaluate_sample, "_evaluate_sample_stepped")))
+
+
 def _step_worlds(rows, ws, steps, codes, sample_every, n_steps):
     """One control period of the worlds ``ws`` (quadpayload.envs): world w's integrator call
     from ``steps[w]`` (to ``n_steps`` at most), then its controller's evaluation at the new step
@@ -404,15 +427,16 @@ def _step_worlds(rows, ws, steps, codes, sample_every, n_steps):
         begin = steps[w]
         end = min(begin + sample_every, n_steps)
         # no control delay: environments refuse one (envs.episodes.environment_scenario)
-        code, quad, state, at = integrate_rk4(y, 0.0, dt, begin, end, sample_every, 0,
-                                              log_every, loop, work, sizes, log_t, log_y,
-                                              log_diag, log_idx, end == n_steps)
+        code, quad, state, at = _integrate_rk4_stepped(y, 0.0, dt, begin, end, sample_every,
+                                                       0, log_every, loop, work, sizes, log_t,
+                                                       log_y, log_diag, log_idx,
+                                                       end == n_steps)
         steps[w] = at
         codes[w, 0] = code
         codes[w, 1] = quad
         codes[w, 2] = state
         if code == L.ST_COMPLETED and end < n_steps:
-            evaluate_sample(y, 0.0, dt, end, loop, work, sizes)
+            _evaluate_sample_stepped(y, 0.0, dt, end, loop, work, sizes)
 
 
 def _world_rows(row, n):
@@ -430,9 +454,9 @@ def _set_world_row(rows, w, row):
 # a typed List is reference-counted, so these keep numba's reference counting (the kernels they
 # call do not), and are cached on the kernel sources' hash like them: the List is made and
 # written only here, since its own Python methods compile for its item type in every process
-# (seconds for a loop's bundles). They call the cached integrator: worlds whose parts are
-# outside the disk cache are stepped from Python (envs.stepping.Stepper). ``forceinline`` is
-# pinned as in every kernel (core.numerics.kernel).
+# (seconds for a loop's bundles). The step is cached like the integrator it inlines: worlds
+# whose parts are outside the disk cache are stepped from Python (envs.stepping.Stepper).
+# ``forceinline`` is pinned as in every kernel (core.numerics.kernel).
 step_worlds, world_rows, set_world_row = (
     compile_cache.enable(njit(nogil=True, cache=False, forceinline=False)(fn))
     for fn in (_step_worlds, _world_rows, _set_world_row))
