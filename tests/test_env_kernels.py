@@ -10,6 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from quadpayload.core import layout as L
+from quadpayload.envs.actions import KINDS, YawArm, apply
 from quadpayload.envs.observations import OBS_WIDTH, observe
 from quadpayload.envs.rewards import WHY, RewardWeights, evaluate, weight_vector
 
@@ -99,3 +100,28 @@ def test_the_reward_and_terminations_are_the_documented_ones(seed, has_payload, 
         why[(d < d_safe).any(axis=1)] = WHY[2]
     why[(q[..., 2] < -tolerance).any(axis=1)] = WHY[3]
     assert [WHY[c] for c in code] == list(why)
+
+
+@settings(max_examples=15, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), kind=st.sampled_from(KINDS))
+def test_the_actions_map_to_the_documented_inputs(seed, kind):
+    rng = np.random.default_rng(seed)
+    a = rng.uniform(-1.5, 1.5, (W, N, 4))          # beyond [-1, 1] too: clipped
+    base = rng.normal(0.0, 10.0, (W, N, 4))
+    f_max, d_over_b, scale = 7.0, 0.02, 0.1
+    u, a_clipped = base.copy(), np.zeros((W, N, 4))
+    ws = np.array([1, 4])
+    apply(ws, a, KINDS.index(kind), HALF, scale, f_max, YawArm(d_over_b), a_clipped, u)
+
+    c = np.clip(a, -1.0, 1.0)
+    if kind == "residual":
+        want = base + scale * HALF * c
+    elif kind == "thrust_torques":
+        want = HALF * (c + np.array([1.0, 0.0, 0.0, 0.0]))
+    else:   # eq. 2 of the rotor forces (a + 1) / 2 of [0, f_max]
+        f = 0.5 * (c + 1.0) * f_max
+        want = np.stack([f.sum(axis=-1), f[..., 3] - f[..., 1], f[..., 2] - f[..., 0],
+                         d_over_b * (-f[..., 0] + f[..., 1] - f[..., 2] + f[..., 3])], axis=-1)
+    np.testing.assert_allclose(u[ws], want[ws], rtol=1e-13, atol=1e-12)
+    np.testing.assert_array_equal(a_clipped[ws], c[ws])
+    np.testing.assert_array_equal(u[[0, 2, 3]], base[[0, 2, 3]])   # worlds not stepped

@@ -23,8 +23,9 @@ from quadpayload.core.plugins import from_plugin, plugin_source_files
 _PACKAGE = Path(__file__).resolve().parent.parent
 
 # the files whose source a compiled kernel may hold: every module of core/, the engine and the
-# environments' observation and reward kernels
-KERNEL_SOURCES = ("core", "sim/engine.py", "envs/observations.py", "envs/rewards.py")
+# environments' kernels (actions, observations, rewards, the step's end)
+KERNEL_SOURCES = ("core", "sim/engine.py", "envs/actions.py", "envs/observations.py",
+                  "envs/rewards.py", "envs/step.py")
 
 
 def kernel_source_files(package: Path = _PACKAGE) -> list[Path]:

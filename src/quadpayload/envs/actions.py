@@ -16,11 +16,13 @@ do not saturate.
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 from dataclasses import dataclass
 
 import numpy as np
 
 from quadpayload.config.registry import kinds, lookup, selected_parts
+from quadpayload.core.numerics import kernel
 from quadpayload.core.plants.quadrotor import quad_params, rotor_inputs
 
 ACTIONS = ("rotor_forces", "thrust_torques", "residual:<controller>")
@@ -94,17 +96,45 @@ class ActionMap:
         f = self.f_max
         return np.array([2.0 * f, f, f, 2.0 * f * self.d_over_b])
 
-    def inputs(self, a: np.ndarray, base: np.ndarray) -> np.ndarray:
-        """u (..., N, 4) of the clipped normalised actions ``a`` over the controller's own
-        command ``base``."""
-        a = np.clip(a, -1.0, 1.0)
-        if self.kind == "residual":
-            return base + self.residual_scale * self.half_ranges * a
-        if self.kind == "thrust_torques":
-            return self.half_ranges * (a + np.array([1.0, 0.0, 0.0, 0.0]))
-        forces = 0.5 * (a + 1.0) * self.f_max
-        return np.stack(rotor_inputs.py_func(forces[..., 0], forces[..., 1], forces[..., 2],
-                                             forces[..., 3], self), axis=-1)
+    @property
+    def code(self) -> int:
+        """The kind as :func:`apply`'s code."""
+        return KINDS.index(self.kind)
+
+    @property
+    def yaw_arm(self) -> YawArm:
+        return YawArm(self.d_over_b)
+
+
+# the action kinds by :func:`apply`'s code
+KINDS = ("residual", "thrust_torques", "rotor_forces")
+RESIDUAL_CODE, THRUST_TORQUES_CODE = 0, 1
+YawArm = namedtuple("YawArm", ["d_over_b"])   # eq. 2's d/b [m], for rotor_inputs
+
+
+@kernel(forceinline=False)
+def apply(ws, a, kind, half_ranges, residual_scale, f_max, yaw_arm, a_clipped, u):
+    """For each world w of ``ws``: the normalised actions ``a[w]`` (N, 4) clipped to [-1, 1]
+    into ``a_clipped[w]``, and the inputs they stand for into ``u[w]`` (N, 4), which holds the
+    controller's own command (the residual's base). ``kind``: :data:`KINDS`' code."""
+    for k in range(ws.shape[0]):
+        w = ws[k]
+        for i in range(a.shape[1]):
+            c = a_clipped[w, i]
+            for j in range(4):
+                c[j] = min(1.0, max(-1.0, a[w, i, j]))
+            if kind == RESIDUAL_CODE:
+                for j in range(4):
+                    u[w, i, j] += residual_scale * half_ranges[j] * c[j]
+            elif kind == THRUST_TORQUES_CODE:
+                for j in range(4):
+                    u[w, i, j] = half_ranges[j] * (c[j] + (1.0 if j == 0 else 0.0))
+            else:
+                u1, u2, u3, u4 = rotor_inputs(0.5 * (c[0] + 1.0) * f_max,
+                                              0.5 * (c[1] + 1.0) * f_max,
+                                              0.5 * (c[2] + 1.0) * f_max,
+                                              0.5 * (c[3] + 1.0) * f_max, yaw_arm)
+                u[w, i, 0], u[w, i, 1], u[w, i, 2], u[w, i, 3] = u1, u2, u3, u4
 
 
 def checked(action, shape: tuple[int, ...], kind: str) -> np.ndarray:

@@ -9,11 +9,11 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from quadpayload.config.scenario import ScenarioError, load_scenario, parse_overrides
-from quadpayload.core import layout as L
 from quadpayload.envs.actions import (
     ACTION_WIDTH,
     DEFAULT_RESIDUAL_SCALE,
     ActionMap,
+    apply,
     check_residual_plant,
     checked,
     residual_controller,
@@ -24,16 +24,18 @@ from quadpayload.envs.rewards import (
     RewardWeights,
     Terminations,
     configured,
-    evaluate,
     separation_limit,
     weight_vector,
 )
+from quadpayload.envs.step import DIVERGED, after_step
 from quadpayload.envs.worlds import Worlds
 
 DEFAULT_SCENARIO = "field-nsmc"
 DEFAULT_ACTION = "residual:nsmc"
 DEFAULT_CONTROL_RATE = 100.0
-WHY_TEXT = np.array(WHY, dtype=object)   # the reward's termination codes as their reasons
+# the termination codes (rewards.WHY, step.DIVERGED) as their reasons; a divergence's is the
+# run's status message
+WHY_TEXT = np.array(WHY + ("diverged",), dtype=object)
 
 
 def environment_scenario(scenario, overrides, action: str, control_rate: float | None):
@@ -95,11 +97,13 @@ class Episodes:
         self.d_safe = separation_limit(self.terminations, self.scenario)
         self.weight_vector = weight_vector(self.weights)
         self.half_ranges = self.actions.half_ranges
+        self.yaw_arm = self.actions.yaw_arm
         self.worlds = Worlds(self.scenario, n_worlds, threads)
         self.n = self.worlds.n
         W = self.worlds.n_worlds
         self.command = np.zeros((W, self.n, ACTION_WIDTH))    # the controller's own, normalised
         self.a_before = np.zeros((W, self.n, ACTION_WIDTH))
+        self.a_clipped = np.zeros((W, self.n, ACTION_WIDTH))
         self.obs = np.zeros((W, self.n, OBS_WIDTH), dtype=np.float32)
 
     @property
@@ -119,47 +123,37 @@ class Episodes:
         observe(ws, wd.measured_rows(), wd.ref, wd.u_held, self.half_ranges, True, self.n,
                 wd.has_payload, self.command, self.obs)
 
-    def _observe_end(self, ws: np.ndarray) -> None:
-        """The observation of an episode's last state: no sample is taken there, so the true
-        state under the last reference and command."""
-        wd = self.worlds
-        observe(ws, wd.y, wd.ref, wd.u_held, self.half_ranges, False, self.n, wd.has_payload,
-                self.command, self.obs)
-
     def step(self, actions: np.ndarray, active: np.ndarray):
         """Apply ``actions`` (W, N, 4) to the active worlds and advance them one control period.
         Returns (reward, terminated, truncated, why) (W,) each; the observations are in
         ``obs``."""
         wd = self.worlds
-        a = checked(actions, (self.n_worlds, self.n, ACTION_WIDTH), self.action_key)
+        W = self.n_worlds
+        a = checked(actions, (W, self.n, ACTION_WIDTH), self.action_key)
         ws = np.flatnonzero(active)
-        a_clipped = np.clip(a, -1.0, 1.0)
-        wd.u_held[ws] = self.actions.inputs(a_clipped[ws], wd.u_held[ws])
+        m = self.actions
+        apply(ws, a, m.code, self.half_ranges, m.residual_scale, m.f_max, self.yaw_arm,
+              self.a_clipped, wd.u_held)
         wd.step(active)
-        reward = np.zeros(self.n_worlds)
-        code = np.zeros(self.n_worlds, dtype=np.int64)
+        reward = np.zeros(W)
+        code = np.zeros(W, dtype=np.int64)
+        truncated = np.zeros(W, dtype=bool)
         t = self.terminations
-        evaluate(ws, wd.y, wd.ref, a_clipped, self.a_before, self.n, wd.has_payload,
-                 self.weight_vector, t.ground_tolerance_m, t.payload_error_bound_m, self.d_safe,
-                 reward, code)
+        after_step(ws, wd.y, wd.measured_rows(), wd.ref, wd.u_held, self.half_ranges, self.n,
+                   wd.has_payload, self.weight_vector, t.ground_tolerance_m,
+                   t.payload_error_bound_m, self.d_safe, self.a_clipped, self.a_before,
+                   wd.codes, wd.steps, wd.n_steps, reward, code, truncated, self.command,
+                   self.obs)
         why = WHY_TEXT[code]
-        terminated = code != 0
-        for w in ws[wd.codes[ws, 0] != L.ST_COMPLETED]:   # diverged
-            terminated[w] = True
+        for w in np.flatnonzero(code == DIVERGED):
             why[w] = wd.status(w).message(wd.has_payload)
-        truncated = (wd.steps >= wd.n_steps) & ~terminated
-        truncated[~np.asarray(active, bool)] = False
-        self.a_before[ws] = a_clipped[ws]
-        ended = terminated[ws] | truncated[ws]
-        self._observe(ws[~ended])
-        self._observe_end(ws[ended])
-        return reward, terminated, truncated, why
+        return reward, code != 0, truncated, why
 
     def end_info(self, w: int, why: str) -> dict:
         """What ``info`` carries at the end of world ``w``'s episode: the field study's outcome
         measures (sim/outcomes.py), the run's status and the termination's reason."""
         result = self.worlds.result(w)
-        return {"outcomes": self.worlds.outcomes(w), "status": result.message,
+        return {"outcomes": self.worlds.outcomes(w, result), "status": result.message,
                 "termination": why, "t_end_s": float(self.worlds.steps[w]
                                                      * self.scenario.sim.dt)}
 

@@ -34,45 +34,48 @@ def _heading(dx, dy, dz, c, s, out, at):
     out[at + 2] = dz
 
 
-@kernel(forceinline=False)
-def observe(ws, plant, ref, u, half_ranges, sampled, n, has_payload, command, out):
-    """For each world w of ``ws``: the observation ``out[w]`` (N, OBS_WIDTH) of the plant state
-    ``plant[w]`` (its first n_plant values), the reference rows ``ref[w]`` (N + 1, NREF) and the
-    controller's command ``command[w]`` (N, 4). With ``sampled`` (the controller has just been
-    evaluated), that command is first formed from its held inputs ``u[w]`` as normalised
+@kernel(forceinline=True)
+def observe_world(w, plant, ref, u, half_ranges, sampled, n, has_payload, command, out):
+    """World w's observation ``out[w]`` (N, OBS_WIDTH) of the plant state ``plant[w]`` (its
+    first n_plant values), the reference rows ``ref[w]`` (N + 1, NREF) and the controller's
+    command ``command[w]`` (N, 4). With ``sampled`` (the controller has just been evaluated),
+    that command is first formed from its held inputs ``u[w]`` as normalised
     ``thrust_torques`` actions (u / half-range, minus 1 on u1); else (an episode's end, where
     no sample is taken) the last one is kept."""
-    for k in range(ws.shape[0]):
-        w = ws[k]
-        for i in range(n):
-            if sampled:
-                for j in range(4):
-                    command[w, i, j] = u[w, i, j] / half_ranges[j] - (1.0 if j == 0 else 0.0)
-            q = plant[w, L.NX * i: L.NX * i + L.NX]
-            r = ref[w, i]
-            o = out[w, i]
-            psi = q[L.PSI]
-            c, s = math.cos(psi), math.sin(psi)
-            _heading(q[0] - r[L.R_POS], q[1] - r[L.R_POS + 1], q[2] - r[L.R_POS + 2], c, s,
-                     o, 0)
-            _heading(q[6] - r[L.R_VEL], q[7] - r[L.R_VEL + 1], q[8] - r[L.R_VEL + 2], c, s,
-                     o, 3)
-            o[6] = q[L.PHI]
-            o[7] = q[L.THETA]
-            e = psi - r[L.R_PSI]
-            o[8] = math.atan2(math.sin(e), math.cos(e))   # wrapped to (-pi, pi]
-            for j in range(3):
-                o[9 + j] = q[9 + j]
-            if has_payload:
-                p = plant[w, L.NX * n: L.NX * n + L.NPAY]
-                rp = ref[w, n]
-                _heading(p[0] - q[0], p[1] - q[1], p[2] - q[2], c, s, o, 12)
-                _heading(p[0] - rp[L.R_POS], p[1] - rp[L.R_POS + 1], p[2] - rp[L.R_POS + 2],
-                         c, s, o, 15)
-                _heading(p[3] - rp[L.R_VEL], p[4] - rp[L.R_VEL + 1], p[5] - rp[L.R_VEL + 2],
-                         c, s, o, 18)
-            else:
-                for j in range(12, 21):
-                    o[j] = 0.0
+    for i in range(n):
+        if sampled:
             for j in range(4):
-                o[21 + j] = command[w, i, j]
+                command[w, i, j] = u[w, i, j] / half_ranges[j] - (1.0 if j == 0 else 0.0)
+        q = plant[w, L.NX * i: L.NX * i + L.NX]
+        r = ref[w, i]
+        o = out[w, i]
+        psi = q[L.PSI]
+        c, s = math.cos(psi), math.sin(psi)
+        _heading(q[0] - r[L.R_POS], q[1] - r[L.R_POS + 1], q[2] - r[L.R_POS + 2], c, s, o, 0)
+        _heading(q[6] - r[L.R_VEL], q[7] - r[L.R_VEL + 1], q[8] - r[L.R_VEL + 2], c, s, o, 3)
+        o[6] = q[L.PHI]
+        o[7] = q[L.THETA]
+        e = psi - r[L.R_PSI]
+        o[8] = math.atan2(math.sin(e), math.cos(e))   # wrapped to (-pi, pi]
+        for j in range(3):
+            o[9 + j] = q[9 + j]
+        if has_payload:
+            p = plant[w, L.NX * n: L.NX * n + L.NPAY]
+            rp = ref[w, n]
+            _heading(p[0] - q[0], p[1] - q[1], p[2] - q[2], c, s, o, 12)
+            _heading(p[0] - rp[L.R_POS], p[1] - rp[L.R_POS + 1], p[2] - rp[L.R_POS + 2], c, s,
+                     o, 15)
+            _heading(p[3] - rp[L.R_VEL], p[4] - rp[L.R_VEL + 1], p[5] - rp[L.R_VEL + 2], c, s,
+                     o, 18)
+        else:
+            for j in range(12, 21):
+                o[j] = 0.0
+        for j in range(4):
+            o[21 + j] = command[w, i, j]
+
+
+@kernel(forceinline=False)
+def observe(ws, plant, ref, u, half_ranges, sampled, n, has_payload, command, out):
+    """:func:`observe_world` of each world of ``ws`` (a reset's observation)."""
+    for k in range(ws.shape[0]):
+        observe_world(ws[k], plant, ref, u, half_ranges, sampled, n, has_payload, command, out)

@@ -74,60 +74,65 @@ def weight_vector(w: RewardWeights) -> np.ndarray:
     return np.array([getattr(w, f.name) for f in fields(RewardWeights)])
 
 
+@kernel(forceinline=True)
+def reward_world(w, plant, ref, a, a_before, n, has_payload, weights, ground_tolerance,
+                 payload_bound, d_safe):
+    """(reward, termination code: 0 for none, else an index into :data:`WHY`) of world w: its
+    true plant state ``plant[w]`` (its first n_plant values), reference rows ``ref[w]``
+    (N + 1, NREF) and clipped normalised actions ``a[w]`` (N, 4) after ``a_before[w]``.
+    ``weights``: :func:`weight_vector`; a ``d_safe`` of 0 turns the separation terms off."""
+    y = plant[w]
+    slot = 0.0
+    grounded = False
+    for i in range(n):
+        r = ref[w, i]
+        e2 = 0.0
+        for j in range(3):
+            e2 += (y[L.NX * i + j] - r[L.R_POS + j]) ** 2
+        slot += math.sqrt(e2)
+        grounded = grounded or y[L.NX * i + 2] < -ground_tolerance
+    slot /= n
+    payload = 0.0
+    if has_payload:
+        e2 = 0.0
+        for j in range(3):
+            e2 += (y[L.NX * n + j] - ref[w, n, L.R_POS + j]) ** 2
+        payload = math.sqrt(e2)
+    crowding = 0.0
+    close = False
+    if d_safe > 0.0:
+        for i in range(n):
+            for m in range(i + 1, n):
+                d2 = 0.0
+                for j in range(3):
+                    d2 += (y[L.NX * i + j] - y[L.NX * m + j]) ** 2
+                d = math.sqrt(d2)
+                crowding += max(0.0, 1.0 - d / d_safe)
+                close = close or d < d_safe
+    effort = 0.0
+    change = 0.0
+    for i in range(n):
+        for j in range(4):
+            effort += a[w, i, j] ** 2
+            change += (a[w, i, j] - a_before[w, i, j]) ** 2
+    reward = (weights[0] + weights[1] * math.exp(-payload / ERROR_SCALE_M)
+              + weights[2] * math.exp(-slot / ERROR_SCALE_M) - weights[3] * crowding
+              - weights[4] * effort / (4 * n) - weights[5] * change / (4 * n))
+    code = 0
+    if payload > payload_bound:
+        code = WHY_PAYLOAD
+    if close:
+        code = WHY_CLOSE
+    if grounded:
+        code = WHY_GROUND
+    return reward, code
+
+
 @kernel(forceinline=False)
 def evaluate(ws, plant, ref, a, a_before, n, has_payload, weights, ground_tolerance,
              payload_bound, d_safe, reward, why):
-    """For each world w of ``ws``: ``reward[w]`` and the termination code ``why[w]`` (0: none,
-    else an index into :data:`WHY`) of the true plant state ``plant[w]`` (its first n_plant
-    values), the reference rows ``ref[w]`` (N + 1, NREF) and the clipped normalised actions
-    ``a[w]`` (N, 4) after ``a_before[w]``. A ``d_safe`` of 0 turns the separation terms off."""
-    alive, w_payload, w_formation, w_separation, w_effort, w_smoothness = (
-        weights[0], weights[1], weights[2], weights[3], weights[4], weights[5])
+    """:func:`reward_world` of each world w of ``ws`` into ``reward[w]`` and ``why[w]``."""
     for k in range(ws.shape[0]):
         w = ws[k]
-        y = plant[w]
-        slot = 0.0
-        grounded = False
-        for i in range(n):
-            r = ref[w, i]
-            e2 = 0.0
-            for j in range(3):
-                e2 += (y[L.NX * i + j] - r[L.R_POS + j]) ** 2
-            slot += math.sqrt(e2)
-            grounded = grounded or y[L.NX * i + 2] < -ground_tolerance
-        slot /= n
-        payload = 0.0
-        if has_payload:
-            e2 = 0.0
-            for j in range(3):
-                e2 += (y[L.NX * n + j] - ref[w, n, L.R_POS + j]) ** 2
-            payload = math.sqrt(e2)
-        crowding = 0.0
-        close = False
-        if d_safe > 0.0:
-            for i in range(n):
-                for m in range(i + 1, n):
-                    d2 = 0.0
-                    for j in range(3):
-                        d2 += (y[L.NX * i + j] - y[L.NX * m + j]) ** 2
-                    d = math.sqrt(d2)
-                    crowding += max(0.0, 1.0 - d / d_safe)
-                    close = close or d < d_safe
-        effort = 0.0
-        change = 0.0
-        for i in range(n):
-            for j in range(4):
-                effort += a[w, i, j] ** 2
-                change += (a[w, i, j] - a_before[w, i, j]) ** 2
-        reward[w] = (alive + w_payload * math.exp(-payload / ERROR_SCALE_M)
-                     + w_formation * math.exp(-slot / ERROR_SCALE_M)
-                     - w_separation * crowding - w_effort * effort / (4 * n)
-                     - w_smoothness * change / (4 * n))
-        code = 0
-        if payload > payload_bound:
-            code = WHY_PAYLOAD
-        if close:
-            code = WHY_CLOSE
-        if grounded:
-            code = WHY_GROUND
-        why[w] = code
+        reward[w], why[w] = reward_world(w, plant, ref, a, a_before, n, has_payload, weights,
+                                         ground_tolerance, payload_bound, d_safe)

@@ -119,10 +119,10 @@ class Worlds:
         run.step, run.status = int(self.steps[w]), self.status(w)
         return run.result(math.nan)
 
-    def outcomes(self, w: int) -> dict:
-        """The field study's outcome measures of world ``w``'s episode (sim/outcomes.py): an
-        episode ended before ``sim.t_final`` fails as a diverged run does; empty for a plant
-        without a payload."""
+    def outcomes(self, w: int, result: Result) -> dict:
+        """The field study's outcome measures of world ``w``'s episode (sim/outcomes.py), whose
+        result is ``result`` (:meth:`result`): an episode ended before ``sim.t_final`` fails as
+        a diverged run does; empty for a plant without a payload."""
         if not self.has_payload:
             return {}
-        return outcomes(self.result(w)) if self.steps[w] >= self.n_steps else failed()
+        return outcomes(result) if self.steps[w] >= self.n_steps else failed()
