@@ -114,10 +114,42 @@ def payload_references(s, times: np.ndarray, start: np.ndarray | None = None) ->
     if times.size and hasattr(fn, "compile"):   # not under NUMBA_DISABLE_JIT
         # its compiled code for these argument types, called without the dispatcher's type
         # resolution at every sample (0.8 us a call against 7.7; a 120 s run logs 12001)
-        fn = fn.compile(tuple(fn.typeof_pyval(a) for a in (p, float(times[0]), out[0])))
+        fn = _compiled_for(fn, p, out[0])
     for k, t in enumerate(times):
         fn(p, t, out[k])
     return out[:, n].copy()
+
+
+_ENTRY_POINTS: dict = {}   # (kernel, layout of its parameters) -> its compiled code
+
+
+def _layout(value):
+    """What numba's type of a parameter bundle depends on: the classes of its named tuples,
+    its arrays' dtypes, dimensions and flags, its scalars' types; None for anything else."""
+    if isinstance(value, np.ndarray):
+        f = value.flags
+        return value.dtype.str, value.ndim, f.c_contiguous, f.f_contiguous, f.writeable, \
+            f.aligned
+    if isinstance(value, tuple):
+        items = tuple(_layout(v) for v in value)
+        return None if None in items else (type(value), items)
+    if isinstance(value, (bool, int, float)):
+        return type(value)
+    return None
+
+
+def _compiled_for(fn, p, row):
+    """The compiled code of the reference kernel ``fn`` for the bundle ``p``, a time and the
+    output row ``row``, looked up by the bundle's layout (numba's own type resolution of a
+    bundle costs 0.2 ms, as much as 250 samples)."""
+    layout = _layout(p)
+    key = None if layout is None else (fn, layout, _layout(row))
+    entry = _ENTRY_POINTS.get(key)
+    if entry is None:
+        entry = fn.compile(tuple(fn.typeof_pyval(a) for a in (p, 0.0, row)))
+        if key is not None:
+            _ENTRY_POINTS[key] = entry
+    return entry
 
 
 @kernel(forceinline=True)
