@@ -304,10 +304,25 @@ def test_rotors_that_cannot_fly_or_be_integrated_are_refused(over, message):
         load_scenario("paper-nsmc", {"actuators.model": "rotors", **over})
 
 
-def test_the_rotor_keys_of_ideal_actuators_and_of_an_adaptive_run_are_not_refused():
-    load_scenario("paper-nsmc", {"actuators.time_constant": 0.001})
+def test_an_adaptive_run_takes_a_rotor_lag_below_two_steps():
     load_scenario("paper-smc-known", {"actuators.model": "rotors", "sim.integrator": "rk45",
                                       "actuators.time_constant": 0.001})
+
+
+@pytest.mark.parametrize("key, value", [("actuators.time_constant", 0.1),
+                                        ("actuators.time_constant_up", 0.02),
+                                        ("actuators.saturation", "clip")])
+def test_a_rotor_key_on_ideal_actuators_is_refused_naming_the_model_that_reads_it(key, value):
+    with pytest.raises(ScenarioError, match=rf"{key}: a key of actuators.model rotors; "
+                                            r"actuators.model ideal reads only "
+                                            r"thrust_to_weight, f_max"):
+        load_scenario("paper-nsmc", {key: value})
+
+
+def test_ideal_actuators_read_the_limit_the_demand_is_measured_against():
+    s = load_scenario("paper-nsmc", {"actuators.thrust_to_weight": 3.0})
+    assert s.actuators.model == "ideal" and s.actuators.thrust_to_weight == 3.0
+    assert load_scenario("paper-nsmc", {"actuators.f_max": 9.0}).actuators.f_max == 9.0
 
 
 def test_a_refused_rotor_setting_exits_2_with_one_line(run_cli):

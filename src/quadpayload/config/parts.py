@@ -193,18 +193,21 @@ class SensorsConfig(_StageChoice):
 
 class ActuatorsConfig(_StageChoice):
     """From commanded to applied inputs (``ideal``: u passed through; ``rotors``: four rotor
-    forces per quad with limits and lag, eq. 2; the other keys are the rotors' and unused by
-    ``ideal``). Defaults: PX4's simulation-in-hardware 1 kg quad (docs/model.md)."""
+    forces per quad with limits and lag, eq. 2; the other keys are the rotors', and set with
+    ``ideal`` they are refused). Defaults: PX4's simulation-in-hardware 1 kg quad
+    (docs/model.md)."""
 
     stage = "actuators"
     model: str = Field("ideal", description="a registered actuators part; ideal: u passed "
                                             "through; rotors: rotor forces with limits and lag")
     thrust_to_weight: PositiveFloat = quantity(
-        2.0, "1", "rotors: the four rotors' full thrust over each quad's share of the hover "
-                  "load on the plant in use, f_max = thrust_to_weight x share / 4 (PX4's 1 kg "
-                  "simulated quad: 2.04)", gt=1.0)
+        2.0, "1", "the four rotors' full thrust over each quad's share of the hover load on "
+                  "the plant in use, f_max = thrust_to_weight x share / 4 (PX4's 1 kg "
+                  "simulated quad: 2.04); rotors saturate there, and every model's metrics "
+                  "measure the rotor demand against it", gt=1.0)
     f_max: PositiveFloat | None = quantity(
-        None, "N", "rotors: the force limit of one rotor (null: from thrust_to_weight)")
+        None, "N", "the force limit of one rotor (null: from thrust_to_weight), of the rotors "
+                   "and of every model's rotor-demand metrics")
     saturation: Literal["priority", "clip"] = Field(
         "priority", description="rotors: priority keeps roll/pitch, then thrust, and gives up "
                                 "yaw first; clip clips each rotor")
@@ -215,6 +218,21 @@ class ActuatorsConfig(_StageChoice):
         None, "s", "rotors: the lag while a rotor's force rises (null: time_constant)")
     time_constant_down: PositiveFloat | None = quantity(
         None, "s", "rotors: the lag while a rotor's force falls (null: time_constant)")
+
+    @model_validator(mode="after")
+    def _keys_of_its_model(self):
+        used = registry.lookup("actuators", self.model).section_keys
+        if used is None:
+            return self
+        for name, info in type(self).model_fields.items():
+            if name == "model" or name in used or getattr(self, name) == info.default:
+                continue
+            owners = [kind for kind, part in registry.parts("actuators").items()
+                      if part.section_keys is None or name in part.section_keys]
+            raise ValueError(f"actuators.{name}: a key of actuators.model "
+                             f"{' or '.join(owners)}; actuators.model {self.model} reads only "
+                             f"{', '.join(used)}")
+        return self
 
     @property
     def lags(self) -> tuple[float, float]:

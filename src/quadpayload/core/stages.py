@@ -322,6 +322,9 @@ class Actuators(Part):
     saturates: ClassVar[bool] = False
     """Capability: the applied inputs are bounded by a rotor force limit
     (:meth:`force_limit`)."""
+    section_keys: ClassVar[tuple[str, ...] | None] = None
+    """The keys of the ``actuators`` section the part reads (None: all of them); another set to
+    other than its default is refused (config/parts.py, ``ActuatorsConfig``)."""
 
     def force_limit(self, scenario) -> float:
         """Capability: the force limit of one rotor [N] in ``scenario``; ``inf`` for actuators
