@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from quadpayload.core import layout as L
 from quadpayload.envs.actions import KINDS, YawArm, apply
 from quadpayload.envs.observations import OBS_WIDTH, observe
-from quadpayload.envs.rewards import WHY, RewardWeights, evaluate, weight_vector
+from quadpayload.envs.rewards import WHY, RewardWeights, reward_world, weight_vector
 
 W, N = 5, 3
 HALF = np.array([20.0, 10.0, 10.0, 3.0])
@@ -78,11 +78,9 @@ def test_the_reward_and_terminations_are_the_documented_ones(seed, has_payload, 
     weights = RewardWeights(alive=1.0, payload=2.0, formation=0.5, separation=10.0, effort=0.1,
                             smoothness=0.2)
     tolerance, bound = 0.05, 1.5
-    reward = np.full(W, np.nan)
-    code = np.full(W, -1, dtype=np.int64)
-    ws = np.arange(W)
-    evaluate(ws, plant, ref, a, a_before, N, has_payload, weight_vector(weights), tolerance,
-             bound, d_safe, reward, code)
+    reward, code = np.array([reward_world(w, plant, ref, a, a_before, N, has_payload,
+                                          weight_vector(weights), tolerance, bound, d_safe)
+                             for w in range(W)]).T
 
     q = plant[:, :L.NX * N].reshape(W, N, L.NX)[..., 0:3]
     slot = np.linalg.norm(q - ref[:, :N, 0:3], axis=-1).mean(axis=1)
@@ -99,7 +97,7 @@ def test_the_reward_and_terminations_are_the_documented_ones(seed, has_payload, 
     if d_safe:
         why[(d < d_safe).any(axis=1)] = WHY[2]
     why[(q[..., 2] < -tolerance).any(axis=1)] = WHY[3]
-    assert [WHY[c] for c in code] == list(why)
+    assert [WHY[int(c)] for c in code] == list(why)
 
 
 @settings(max_examples=15, deadline=None)

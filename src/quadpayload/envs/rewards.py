@@ -127,12 +127,3 @@ def reward_world(w, plant, ref, a, a_before, n, has_payload, weights, ground_tol
         code = WHY_GROUND
     return reward, code
 
-
-@kernel(forceinline=False)
-def evaluate(ws, plant, ref, a, a_before, n, has_payload, weights, ground_tolerance,
-             payload_bound, d_safe, reward, why):
-    """:func:`reward_world` of each world w of ``ws`` into ``reward[w]`` and ``why[w]``."""
-    for k in range(ws.shape[0]):
-        w = ws[k]
-        reward[w], why[w] = reward_world(w, plant, ref, a, a_before, n, has_payload, weights,
-                                         ground_tolerance, payload_bound, d_safe)
