@@ -9,8 +9,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from quadpayload.config.scenario import load_scenario
 from quadpayload.core import layout as L
-from quadpayload.envs.actions import KINDS, YawArm, apply
+from quadpayload.core.plants.quadrotor import quad_params
+from quadpayload.envs.actions import KINDS, apply
 from quadpayload.envs.observations import OBS_WIDTH, observe
 from quadpayload.envs.rewards import WHY, RewardWeights, reward_world, weight_vector
 
@@ -106,10 +108,12 @@ def test_the_actions_map_to_the_documented_inputs(seed, kind):
     rng = np.random.default_rng(seed)
     a = rng.uniform(-1.5, 1.5, (W, N, 4))          # beyond [-1, 1] too: clipped
     base = rng.normal(0.0, 10.0, (W, N, 4))
-    f_max, d_over_b, scale = 7.0, 0.02, 0.1
+    s = load_scenario("paper-nsmc")
+    quad = quad_params(s.quadrotor, s.plant)
+    f_max, d_over_b, scale = 7.0, quad.d_over_b, 0.1
     u, a_clipped = base.copy(), np.zeros((W, N, 4))
     ws = np.array([1, 4])
-    apply(ws, a, KINDS.index(kind), HALF, scale, f_max, YawArm(d_over_b), a_clipped, u)
+    apply(ws, a, KINDS.index(kind), HALF, scale, f_max, quad, a_clipped, u)
 
     c = np.clip(a, -1.0, 1.0)
     if kind == "residual":

@@ -16,14 +16,13 @@ do not saturate.
 from __future__ import annotations
 
 import math
-from collections import namedtuple
 from dataclasses import dataclass
 
 import numpy as np
 
 from quadpayload.config.registry import kinds, lookup, selected_parts
 from quadpayload.core.numerics import kernel
-from quadpayload.core.plants.quadrotor import quad_params, rotor_inputs
+from quadpayload.core.plants.quadrotor import QuadParams, quad_params, rotor_inputs
 
 ACTIONS = ("rotor_forces", "thrust_torques", "residual:<controller>")
 RESIDUAL = "residual:"
@@ -74,7 +73,7 @@ class ActionMap:
 
     kind: str                 # rotor_forces | thrust_torques | residual
     f_max: float              # rotor force limit [N]
-    d_over_b: float           # eq. 2's yaw factor d/b [m]
+    quad: QuadParams          # the scenario's quadrotor (eq. 2's yaw factor d/b for rotor_inputs)
     residual_scale: float
 
     @classmethod
@@ -87,7 +86,7 @@ class ActionMap:
         if not (math.isfinite(residual_scale) and residual_scale > 0.0):
             raise ValueError(f"residual_scale: a positive number, got {residual_scale!r}")
         return cls(kind="residual" if controller else action, f_max=float(f_max),
-                   d_over_b=quad_params(scenario.quadrotor, scenario.plant).d_over_b,
+                   quad=quad_params(scenario.quadrotor, scenario.plant),
                    residual_scale=float(residual_scale))
 
     @property
@@ -102,21 +101,22 @@ class ActionMap:
         return KINDS.index(self.kind)
 
     @property
-    def yaw_arm(self) -> YawArm:
-        return YawArm(self.d_over_b)
+    def d_over_b(self) -> float:
+        """Eq. 2's yaw factor d/b [m]."""
+        return self.quad.d_over_b
 
 
 # the action kinds by :func:`apply`'s code
 KINDS = ("residual", "thrust_torques", "rotor_forces")
 RESIDUAL_CODE, THRUST_TORQUES_CODE = 0, 1
-YawArm = namedtuple("YawArm", ["d_over_b"])   # eq. 2's d/b [m], for rotor_inputs
 
 
 @kernel(forceinline=False)
-def apply(ws, a, kind, half_ranges, residual_scale, f_max, yaw_arm, a_clipped, u):
+def apply(ws, a, kind, half_ranges, residual_scale, f_max, quad, a_clipped, u):
     """For each world w of ``ws``: the normalised actions ``a[w]`` (N, 4) clipped to [-1, 1]
     into ``a_clipped[w]``, and the inputs they stand for into ``u[w]`` (N, 4), which holds the
-    controller's own command (the residual's base). ``kind``: :data:`KINDS`' code."""
+    controller's own command (the residual's base). ``kind``: :data:`KINDS`' code; ``quad``:
+    the QuadParams whose d/b maps rotor forces to u4 (eq. 2)."""
     for k in range(ws.shape[0]):
         w = ws[k]
         for i in range(a.shape[1]):
@@ -133,7 +133,7 @@ def apply(ws, a, kind, half_ranges, residual_scale, f_max, yaw_arm, a_clipped, u
                 u1, u2, u3, u4 = rotor_inputs(0.5 * (c[0] + 1.0) * f_max,
                                               0.5 * (c[1] + 1.0) * f_max,
                                               0.5 * (c[2] + 1.0) * f_max,
-                                              0.5 * (c[3] + 1.0) * f_max, yaw_arm)
+                                              0.5 * (c[3] + 1.0) * f_max, quad)
                 u[w, i, 0], u[w, i, 1], u[w, i, 2], u[w, i, 3] = u1, u2, u3, u4
 
 

@@ -97,7 +97,6 @@ class Episodes:
         self.d_safe = separation_limit(self.terminations, self.scenario)
         self.weight_vector = weight_vector(self.weights)
         self.half_ranges = self.actions.half_ranges
-        self.yaw_arm = self.actions.yaw_arm
         self.worlds = Worlds(self.scenario, n_worlds, threads)
         self.n = self.worlds.n
         W = self.worlds.n_worlds
@@ -132,7 +131,7 @@ class Episodes:
         a = checked(actions, (W, self.n, ACTION_WIDTH), self.action_key)
         ws = np.flatnonzero(active)
         m = self.actions
-        apply(ws, a, m.code, self.half_ranges, m.residual_scale, m.f_max, self.yaw_arm,
+        apply(ws, a, m.code, self.half_ranges, m.residual_scale, m.f_max, m.quad,
               self.a_clipped, wd.u_held)
         wd.step(active)
         reward = np.zeros(W)

@@ -35,7 +35,7 @@ class Stepper:
         self.sample_every = sample_every
         self.n_steps = n_steps
         self.cacheable = cacheable
-        # a share of worlds in one compiled call, which calls the disk-cached integrator
+        # a share of worlds in one compiled call, into which LLVM inlines the integrator
         self.compiled_share = cacheable
         self.share = None  # how a share of the worlds is stepped, resolved at the first step
         self.rk4 = self.evaluate = None  # the Python loop's compiled code
