@@ -18,6 +18,7 @@ from collections import namedtuple
 import numpy as np
 
 from quadpayload.core import layout as L
+from quadpayload.core.dispatch import reference
 from quadpayload.core.formation import (
     formation_angles,
     formation_offsets,
@@ -101,26 +102,29 @@ def payload_references(s, times: np.ndarray, start: np.ndarray | None = None) ->
     ``start`` (3,) [m] (default: the plant's initial state). The dataset's
     ``payload_position_d`` and the payload metrics are taken from it; the geometric
     controller reads the same row in the run."""
-    times = np.atleast_1d(np.asarray(times, dtype=float))
+    times = np.ascontiguousarray(np.atleast_1d(np.asarray(times, dtype=float)))
     context = scenario_context(s)
     context["payload_row"] = True  # on a plant without a payload too: where it would be
     if start is not None:
         context["payload_start"] = start
     part = get("reference", s.reference.kind)
     p = part.params(s, context)
-    fn = part.reference_kernel()  # what dispatch.reference calls, looked up once
-    n = s.formation.n
-    out = np.zeros((times.size, n + 1, L.NREF))
-    if times.size and hasattr(fn, "compile"):   # not under NUMBA_DISABLE_JIT
-        # its compiled code for these argument types, called without the dispatcher's type
-        # resolution at every sample (0.8 us a call against 7.7; a 120 s run logs 12001)
-        fn = _compiled_for(fn, p, out[0])
-    for k, t in enumerate(times):
-        fn(p, t, out[k])
-    return out[:, n].copy()
+    out = np.zeros((times.size, s.formation.n + 1, L.NREF))
+    if times.size:
+        _compiled_for(p, times, out)(p, times, out)
+    return out[:, s.formation.n].copy()
 
 
-_ENTRY_POINTS: dict = {}   # (kernel, layout of its parameters) -> its compiled code
+@kernel()
+def _references_at(p, times, out):
+    """The reference stage's output at every time: ``out[k]`` (N + 1, NREF) at ``times[k]``,
+    from the generic ``dispatch.reference`` that the integrator calls (equal to the run's to
+    the last bit or two: LLVM may reorder the arithmetic differently in the two loops)."""
+    for k in range(times.shape[0]):
+        reference(p, times[k], out[k])
+
+
+_ENTRY_POINTS: dict = {}   # layout of the arguments -> their compiled code
 
 
 def _layout(value):
@@ -138,15 +142,18 @@ def _layout(value):
     return None
 
 
-def _compiled_for(fn, p, row):
-    """The compiled code of the reference kernel ``fn`` for the bundle ``p``, a time and the
-    output row ``row``, looked up by the bundle's layout (numba's own type resolution of a
-    bundle costs 0.2 ms, as much as 250 samples)."""
-    layout = _layout(p)
-    key = None if layout is None else (fn, layout, _layout(row))
+def _compiled_for(*args):
+    """The compiled code of :func:`_references_at` for ``args``, looked up by their layout
+    (numba's own type resolution of a bundle costs 0.2 ms, more than the loop over a 10 s
+    run's samples); the Python function under ``NUMBA_DISABLE_JIT``. A bundle from outside
+    the package compiles for the process only (compile_cache.KernelCache)."""
+    fn = _references_at
+    if not hasattr(fn, "compile"):
+        return fn
+    key = _layout(args)
     entry = _ENTRY_POINTS.get(key)
     if entry is None:
-        entry = fn.compile(tuple(fn.typeof_pyval(a) for a in (p, 0.0, row)))
+        entry = fn.compile(tuple(fn.typeof_pyval(a) for a in args))
         if key is not None:
             _ENTRY_POINTS[key] = entry
     return entry
