@@ -227,7 +227,7 @@ def test_keys_of_all_sections(run_cli):
     code, out, err = run_cli("keys")
     assert code == 0 and err == ""
     headings = [line for line in out.splitlines() if line and not line.startswith(" ")]
-    assert [h for h in headings if ".kind:" not in h] == list(sections())
+    assert [h for h in headings if ".kind:" not in h and ".model:" not in h] == list(sections())
     assert {"quadrotor", "controller", "plant", "sim", "initial", "leader"} <= set(sections())
     assert set(_key_lines(out)) == {r.key for r in scenario_keys()}
     # every controller kind has its own group, its own keys in it
@@ -238,6 +238,10 @@ def test_keys_of_all_sections(run_cli):
     known = next(g for g in groups if g.startswith("smc_known\n"))
     assert "controller.k_n" in nsmc and "controller.k_n" not in known
     assert "controller.lambda" in nsmc and "controller.lambda" in known
+    # a part's own keys in the group of its model, after its stage's
+    assert "plant.model: rigid" in headings and "actuators.model: rotors" in headings
+    rotors = out.split("\nactuators.model: rotors\n")[1].split("\n\n")[0]
+    assert "actuators.time_constant" in rotors and "actuators.f_max" not in rotors
 
 
 def test_keys_of_an_unknown_section_exit_2_with_one_line(run_cli):

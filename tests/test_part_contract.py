@@ -12,7 +12,15 @@ from typing import Literal
 import numpy as np
 import pytest
 
-from quadpayload.config.parts import ControllerSection, controller_sections, registered_kinds
+from quadpayload.config.fields import PositiveFloat, quantity
+from quadpayload.config.keys import scenario_keys
+from quadpayload.config.parts import (
+    ActuatorsConfig,
+    ControllerSection,
+    SensorsConfig,
+    controller_sections,
+    registered_kinds,
+)
 from quadpayload.config.scenario import ScenarioError, load_scenario
 from quadpayload.core import stages
 from quadpayload.core.actuators.ideal import IdealActuators
@@ -280,6 +288,65 @@ def test_a_fault_is_accepted_by_any_part_that_applies_it(registered):
     with pytest.raises(ScenarioError, match="a rotor fault needs actuators.model: capped or "
                                             "actuators.model: rotors"):
         load_scenario("paper-smc-known", {"faults": fault})
+
+
+# --- a part's own keys ---------------------------------------------------------------------
+
+class _DeadbandConfig(ActuatorsConfig):
+    deadband: PositiveFloat = quantity(0.2, "N", "deadband: the smallest thrust change applied")
+
+
+class _Deadband(IdealActuators):
+    """Pass-through actuators with a key of their own, read by name into the bundle."""
+
+    kind, section = "deadband", _DeadbandConfig
+    params_type = namedtuple("DeadbandParams", ["deadband", "thrust_to_weight"])
+
+    def params(self, scenario, context):
+        return stages.params_by_name(self, scenario)
+
+
+def test_an_actuators_part_brings_keys_of_its_own(registered):
+    registered(_Deadband())
+    s = load_scenario("paper-nsmc", {"actuators.model": "deadband", "actuators.deadband": 0.5})
+    assert type(s.actuators) is _DeadbandConfig and s.actuators.deadband == 0.5
+    assert _Deadband().params(s, {}) == (0.5, 2.0)
+    # listed with the kind that has it, after the stage's own keys
+    record = next(r for r in scenario_keys("actuators") if r.key == "actuators.deadband")
+    assert record.kind == "deadband" and record.unit == "N" and record.bounds == ((">", 0),)
+    # its key on another model is refused, naming the part that has it
+    with pytest.raises(ScenarioError, match="actuators.deadband is a key of deadband; this "
+                                            "scenario's actuators.model is ideal"):
+        load_scenario("paper-nsmc", {"actuators.deadband": 0.5})
+    with pytest.raises(ScenarioError, match=r"actuators.deadband: Input should be greater "
+                                            r"than 0 \(got -1"):
+        load_scenario("paper-nsmc", {"actuators.model": "deadband", "actuators.deadband": -1})
+    # a scenario dumped with its own section loads back into it
+    assert load_scenario(s.model_dump(mode="json")) == s
+
+
+class _LatencyConfig(SensorsConfig):
+    latency: PositiveFloat = quantity(0.01, "s", "latency: how old a measurement is")
+
+
+def test_a_sensors_part_brings_keys_of_its_own(registered):
+    class Late(IdealSensors):
+        kind, section = "late", _LatencyConfig
+        params_type = namedtuple("LateParams", [])
+
+    registered(Late())
+    s = load_scenario("paper-nsmc", {"sensors.model": "late", "sensors.latency": 0.02})
+    assert type(s.sensors) is _LatencyConfig and s.sensors.latency == 0.02
+    with pytest.raises(ScenarioError, match="sensors.latency is a key of late"):
+        load_scenario("paper-nsmc", {"sensors.latency": 0.02})
+
+
+def test_a_part_section_must_extend_its_stages_section():
+    with pytest.raises(PartError, match=r"its section must be a subclass of "
+                                        r"quadpayload.config.parts.ActuatorsConfig"):
+        class Wrong(IdealActuators):
+            kind, section = "wrong", _LatencyConfig
+            params_type = namedtuple("WrongParams", [])
 
 
 def test_a_plant_registered_later_is_checked_with_every_registered_controller(registered):

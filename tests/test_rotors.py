@@ -313,10 +313,21 @@ def test_an_adaptive_run_takes_a_rotor_lag_below_two_steps():
                                         ("actuators.time_constant_up", 0.02),
                                         ("actuators.saturation", "clip")])
 def test_a_rotor_key_on_ideal_actuators_is_refused_naming_the_model_that_reads_it(key, value):
-    with pytest.raises(ScenarioError, match=rf"{key}: a key of actuators.model rotors; "
-                                            r"actuators.model ideal reads only "
-                                            r"thrust_to_weight, f_max"):
+    with pytest.raises(ScenarioError, match=rf"{key} is a key of rotors; this scenario's "
+                                            r"actuators.model is ideal"):
         load_scenario("paper-nsmc", {key: value})
+
+
+def test_inherited_rotor_keys_are_dropped_when_a_scenario_selects_ideal_actuators(tmp_path):
+    base = tmp_path / "base.yaml"
+    base.write_text("extends: field-nsmc\nactuators: {model: rotors, time_constant: 0.02}\n")
+    child = tmp_path / "child.yaml"
+    child.write_text("extends: base.yaml\nactuators: {model: ideal}\n")
+    s = load_scenario(child)
+    assert s.actuators.model == "ideal" and not hasattr(s.actuators, "time_constant")
+    # the rotors' section holds their keys, with the shared force limit
+    rotors = load_scenario(base).actuators
+    assert rotors.time_constant == 0.02 and rotors.thrust_to_weight == 2.0
 
 
 def test_ideal_actuators_read_the_limit_the_demand_is_measured_against():

@@ -19,10 +19,11 @@ _MARKDOWN_INTRO = """\
 Every key a scenario takes, by section, as a scenario file and `--set KEY=VALUE` name it (dotted;
 `[]` marks the items of a list). The defaults are the paper's section 4; a range holds for every
 number of the value; unit `1` is dimensionless, `mixed` differs per component (see the
-description). Keys listed under a kind (`controller.kind: nsmc`) belong to that kind. A key of
-another kind is refused where you type it (in your scenario file, a `--set`, the overrides of
-`load_scenario`); keys of another controller kind that a scenario inherits through `extends` are
-dropped, so that it can switch `controller.kind` on a base written for another controller.
+description). Keys listed under a kind (`controller.kind: nsmc`, `actuators.model: rotors`)
+belong to that kind. A key of another kind is refused where you type it (in your scenario file,
+a `--set`, the overrides of `load_scenario`); keys of another kind that a scenario inherits
+through `extends` are dropped, so that it can switch `controller.kind` (or `actuators.model`,
+...) on a base written for another.
 `quadpayload show <id>` prints a scenario with all of them resolved and names the dropped ones,
 `quadpayload keys SECTION` one section. Frames, units and signs: [conventions.md](conventions.md).
 """
@@ -117,7 +118,12 @@ def _groups(records: list) -> list[tuple[str, str | None, list]]:
 
 
 def _heading(section: str, kind: str | None) -> str:
-    return section if kind is None else f"{section}.kind: {kind}"
+    from quadpayload.config.given import CHOICE_SECTIONS
+    from quadpayload.config.parts import kind_key
+
+    if kind is None:
+        return section
+    return f"{kind_key(section) if section in CHOICE_SECTIONS else section + '.kind'}: {kind}"
 
 
 def number_text(value: float) -> str:

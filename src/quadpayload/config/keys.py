@@ -5,7 +5,9 @@ the controller parts and the trajectories register.
 The ranges come from the fields' constraints (``gt``, ``ge``, ``lt``, ``le``, on the field or in
 its type, e.g. ``PositiveFloat``, ``Angle``), the choices from ``Literal`` types and from the
 registry of kinds, the units from :func:`~quadpayload.config.schema.quantity`. A section with
-kinds (``controller``, ``leader``) gives its ``kind`` key, then each kind's own keys.
+kinds (``controller``, ``leader``) gives its ``kind`` key, then each kind's own keys; a stage's
+section (``plant``, ``sensors``, ``actuators``, ``environment``) its keys, then those of each
+part's own section (``actuators.time_constant``: ``rotors``).
 ``quadpayload keys`` prints the records; docs/keys.md is generated from them.
 """
 
@@ -21,9 +23,11 @@ from pydantic.fields import FieldInfo
 
 from quadpayload.config.leader import LeaderSection, leader_sections
 from quadpayload.config.parts import (
+    STAGE_BASES,
     ControllerSection,
     controller_sections,
     registered_kinds,
+    stage_sections,
 )
 from quadpayload.config.schema import Scenario
 
@@ -102,7 +106,12 @@ def _field_keys(key: str, info: FieldInfo, section: str, kind: str | None,
         return records
     model = _model(info.annotation)
     if model is not None:
-        return _model_keys(model, key, section, kind)
+        records = _model_keys(model, key, section, kind)
+        if model in STAGE_BASES.values():   # then each part's own keys, of its section
+            for tag, own in stage_sections(model.stage).items():
+                if own is not model:
+                    records += _model_keys(own, key, section, tag, skip=tuple(model.model_fields))
+        return records
     record = _leaf(key, info, section, kind, choices)
     item = _list_item_model(info.annotation)
     if item is None:

@@ -1,8 +1,9 @@
 """The parts a scenario selects, one per stage: the kinds each stage knows (from the one
 registry of parts, config/registry.py), the checks of the selected parts, the ``reference`` /
 ``plant`` / ``sensors`` / ``actuators`` / ``environment`` sections that name a registered part
-with their keys, and the ``controller`` section, whose keys are those of the registered
-controller it names.
+with their keys (and, for the last four, those of the part's own section, a subclass of the
+stage's that the part declares), and the ``controller`` section, whose keys are those of the
+registered controller it names.
 """
 
 from __future__ import annotations
@@ -24,7 +25,6 @@ from quadpayload.config.fields import (
     NonNegFloat,
     PositiveFloat,
     Section,
-    Vec3,
     quantity,
 )
 from quadpayload.config.sensing import (
@@ -88,7 +88,9 @@ def _registered(stage: str, kind: str) -> str:
 
 
 class _StageChoice(Section):
-    """A section whose ``model`` names a registered part of ``stage`` (stages.py)."""
+    """A section whose ``model`` names a registered part of ``stage`` (stages.py). A part may
+    declare a subclass of it as its ``section``, with keys of its own: selecting the part
+    validates the section with that class (:func:`stage_sections`)."""
 
     stage: ClassVar[str] = ""
     choice_key: ClassVar[str] = "model"  # the key that names the part
@@ -98,6 +100,13 @@ class _StageChoice(Section):
     @classmethod
     def _known(cls, value):
         return _registered(cls.stage, value)
+
+    @classmethod
+    def selected(cls, data: dict) -> str:
+        """The kind a mapping of this section selects (its default where ``model`` is absent
+        or null)."""
+        value = data.get(cls.choice_key)
+        return cls.model_fields[cls.choice_key].default if value is None else value
 
 
 class ReferenceConfig(Section):
@@ -121,8 +130,8 @@ class ReferenceConfig(Section):
 
 
 class PlantConfig(_StageChoice):
-    """The plant; the ``box`` .. ``angular_drag`` keys are the rigid payload's (plant.model:
-    rigid, docs/model.md, Rigid payload) and unused by the others."""
+    """The plant; a part's own keys are in its section (the rigid payload's: plant.model
+    rigid, docs/model.md, Rigid payload)."""
 
     stage = "plant"
     model: str = Field(
@@ -135,20 +144,6 @@ class PlantConfig(_StageChoice):
     force_mapping: Literal["channel", "literal"] = Field(
         "channel", description="R5 (P1): the input of the channel that controls the axis, or "
                                "the printed u2 -> F_x, u3 -> F_y")
-    box: tuple[PositiveFloat, PositiveFloat, PositiveFloat] = quantity(
-        (0.6, 0.6, 0.1), "m", "rigid: the payload box's length, width and height along its body "
-                              "x, y, z, centred on its centre of mass; its 8 corners meet the "
-                              "ground")
-    inertia: tuple[Vec3, Vec3, Vec3] | None = quantity(
-        None, "kg m^2", "rigid: the payload's inertia tensor about its centre of mass, body "
-                        "frame, symmetric positive definite; null: a solid box of payload.mass "
-                        "and plant.box")
-    attachments: list[Vec3] | None = quantity(
-        None, "m", "rigid: the cables' attachment points in the body frame, one per quad, on "
-                   "the box (|r_k| <= box_k / 2); null: the top face's corners for N = 4, else "
-                   "N points on the circle inscribed in the top face")
-    angular_drag: NonNegFloat = quantity(
-        0.01, "N m s/rad", "rigid: rotational air drag on the payload, torque -c_w Omega")
 
 
 class SensorsConfig(_StageChoice):
@@ -181,6 +176,10 @@ class SensorsConfig(_StageChoice):
     def _model_from_preset(cls, data):
         return model_from_preset(data)
 
+    @classmethod
+    def selected(cls, data: dict) -> str:
+        return model_from_preset(data)["model"]
+
     @model_validator(mode="after")
     def _levels_need_noise(self):
         check_section(self)
@@ -193,9 +192,9 @@ class SensorsConfig(_StageChoice):
 
 class ActuatorsConfig(_StageChoice):
     """From commanded to applied inputs (``ideal``: u passed through; ``rotors``: four rotor
-    forces per quad with limits and lag, eq. 2; the other keys are the rotors', and set with
-    ``ideal`` they are refused). Defaults: PX4's simulation-in-hardware 1 kg quad
-    (docs/model.md)."""
+    forces per quad with limits and lag, eq. 2, its keys in its section). The force limit is
+    every model's: the rotors saturate there, and every model's rotor-demand metrics measure
+    against it. Defaults: PX4's simulation-in-hardware 1 kg quad (docs/model.md)."""
 
     stage = "actuators"
     model: str = Field("ideal", description="a registered actuators part; ideal: u passed "
@@ -208,38 +207,6 @@ class ActuatorsConfig(_StageChoice):
     f_max: PositiveFloat | None = quantity(
         None, "N", "the force limit of one rotor (null: from thrust_to_weight), of the rotors "
                    "and of every model's rotor-demand metrics")
-    saturation: Literal["priority", "clip"] = Field(
-        "priority", description="rotors: priority keeps roll/pitch, then thrust, and gives up "
-                                "yaw first; clip clips each rotor")
-    time_constant: PositiveFloat = quantity(0.05, "s", "rotors: first-order lag of a rotor's "
-                                                       "force (PX4's simulated quad: 0.05 s), "
-                                                       ">= 2 sim.dt")
-    time_constant_up: PositiveFloat | None = quantity(
-        None, "s", "rotors: the lag while a rotor's force rises (null: time_constant)")
-    time_constant_down: PositiveFloat | None = quantity(
-        None, "s", "rotors: the lag while a rotor's force falls (null: time_constant)")
-
-    @model_validator(mode="after")
-    def _keys_of_its_model(self):
-        used = registry.lookup("actuators", self.model).section_keys
-        if used is None:
-            return self
-        for name, info in type(self).model_fields.items():
-            if name == "model" or name in used or getattr(self, name) == info.default:
-                continue
-            owners = [kind for kind, part in registry.parts("actuators").items()
-                      if part.section_keys is None or name in part.section_keys]
-            raise ValueError(f"actuators.{name}: a key of actuators.model "
-                             f"{' or '.join(owners)}; actuators.model {self.model} reads only "
-                             f"{', '.join(used)}")
-        return self
-
-    @property
-    def lags(self) -> tuple[float, float]:
-        """The rotors' time constants [s] while a force rises and while it falls."""
-        return (self.time_constant if self.time_constant_up is None else self.time_constant_up,
-                self.time_constant if self.time_constant_down is None
-                else self.time_constant_down)
 
 
 class EnvironmentConfig(_StageChoice):
@@ -257,6 +224,10 @@ class EnvironmentConfig(_StageChoice):
         if not isinstance(data, dict) or data.get("model") is not None:
             return data
         return {**data, "model": _environment_of(data)}
+
+    @classmethod
+    def selected(cls, data: dict) -> str:
+        return _environment_of(data) if data.get("model") is None else data["model"]
 
     @model_serializer(mode="wrap")
     def _model_as_null(self, handler):
@@ -286,6 +257,44 @@ def _environment_of(data: dict) -> str:
     except ValueError:
         return "wind"
     return "none" if calm else "wind"
+
+
+# the sections of the stages whose parts may bring keys of their own (Part.section)
+STAGE_BASES: dict[str, type[_StageChoice]] = {
+    c.stage: c for c in (PlantConfig, SensorsConfig, ActuatorsConfig, EnvironmentConfig)}
+
+
+def stage_sections(stage: str) -> dict[str, type[_StageChoice]]:
+    """The registered kinds of ``stage`` (a stage of :data:`STAGE_BASES`) and their sections:
+    each part's ``section``, or the stage's own where it declares none."""
+    base = STAGE_BASES[stage]
+    return {kind: getattr(part, "section", None) or base
+            for kind, part in registry.parts(stage).items()}
+
+
+def _stage_section(stage: str):
+    """The before-validator of a stage's section: the mapping validated by the section of the
+    part it selects, without the keys of other parts' sections (:func:`foreign_keys`)."""
+    base = STAGE_BASES[stage]
+
+    def choose(value):
+        if isinstance(value, base) or not isinstance(value, dict):
+            return value   # the base section refuses what is not a mapping
+        kind = base.selected(value)
+        # an unknown kind, or a value that is no kind: refused by the base section's model
+        section = stage_sections(stage).get(kind, base) if isinstance(kind, str) else base
+        dropped = foreign_keys(value, stage)
+        return section.model_validate({k: v for k, v in value.items() if k not in dropped})
+    return choose
+
+
+PlantSection = Annotated[SerializeAsAny[PlantConfig], BeforeValidator(_stage_section("plant"))]
+SensorsSection = Annotated[SerializeAsAny[SensorsConfig],
+                           BeforeValidator(_stage_section("sensors"))]
+ActuatorsSection = Annotated[SerializeAsAny[ActuatorsConfig],
+                             BeforeValidator(_stage_section("actuators"))]
+EnvironmentSection = Annotated[SerializeAsAny[EnvironmentConfig],
+                               BeforeValidator(_stage_section("environment"))]
 
 
 class ControllerSection(Section):
@@ -322,7 +331,7 @@ def controller_sections() -> dict[str, type[ControllerSection]]:
     return {kind: part.section for kind, part in registry.parts("controller").items()}
 
 
-def _section_keys(section: type[ControllerSection]) -> set[str]:
+def _section_keys(section: type[Section]) -> set[str]:
     keys = set()
     for name, f in section.model_fields.items():
         keys.add(name)
@@ -331,12 +340,34 @@ def _section_keys(section: type[ControllerSection]) -> set[str]:
     return keys
 
 
-def foreign_keys(value) -> list[str]:
-    """The keys of a controller mapping that its ``kind`` does not have but another registered
-    controller does: validation drops them. [] for a value that is not a mapping or whose kind
-    is not registered (validation refuses those)."""
-    sections = controller_sections()
-    kind = value.get("kind", DEFAULT_CONTROLLER) if isinstance(value, dict) else None
+def sections_of(stage: str) -> dict[str, type[Section]]:
+    """The registered kinds of ``stage`` and their sections: the controllers', or those of a
+    stage of :data:`STAGE_BASES`."""
+    return controller_sections() if stage == "controller" else stage_sections(stage)
+
+
+def selected_kind(stage: str, value) -> str | None:
+    """The kind that the mapping ``value`` of section ``stage`` selects; None for a value that
+    is not a mapping."""
+    if not isinstance(value, dict):
+        return None
+    if stage == "controller":
+        return value.get("kind", DEFAULT_CONTROLLER)
+    return STAGE_BASES[stage].selected(value)
+
+
+def kind_key(stage: str) -> str:
+    """The key that names the part of ``stage`` (``controller.kind``, ``plant.model``)."""
+    return "controller.kind" if stage == "controller" else f"{stage}.model"
+
+
+def foreign_keys(value, stage: str = "controller") -> list[str]:
+    """The keys of a section's mapping (``controller``, or a stage of :data:`STAGE_BASES`) that
+    the part it selects does not have but another registered part of the stage does:
+    validation drops them. [] for a value that is not a mapping or whose kind is not
+    registered (validation refuses those)."""
+    sections = sections_of(stage)
+    kind = selected_kind(stage, value)
     if not isinstance(kind, str) or kind not in sections:
         return []
     own = _section_keys(sections[kind])

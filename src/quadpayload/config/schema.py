@@ -19,6 +19,7 @@ from pydantic import (
     model_validator,
 )
 
+from quadpayload.config import registry
 from quadpayload.config.faults import Fault
 from quadpayload.config.fields import (
     Angle,
@@ -33,11 +34,15 @@ from quadpayload.config.fields import (
 from quadpayload.config.leader import Leader, default_leader
 from quadpayload.config.parts import (
     ActuatorsConfig,
+    ActuatorsSection,
     ControllerConfig,
     EnvironmentConfig,
+    EnvironmentSection,
     PlantConfig,
+    PlantSection,
     ReferenceConfig,
     SensorsConfig,
+    SensorsSection,
     _default_controller,
 )
 from quadpayload.config.presets import apply_quadrotor_preset
@@ -225,15 +230,22 @@ class Scenario(Section):
                            description="the leader's trajectory (core/trajectories); each kind "
                                        "has its own keys")
     reference: ReferenceConfig = ReferenceConfig()
-    plant: PlantConfig = PlantConfig()
+    plant: PlantSection = Field(default_factory=PlantConfig,
+                                description="the plant; a part's own keys in its section")
     controller: ControllerConfig = Field(
         default_factory=_default_controller,
         description="a registered controller (docs/extending.md); each kind has its own keys; "
                     "those of another kind are refused, or dropped where inherited through "
                     "extends")
-    sensors: SensorsConfig = SensorsConfig()
-    actuators: ActuatorsConfig = ActuatorsConfig()
-    environment: EnvironmentConfig = EnvironmentConfig()
+    sensors: SensorsSection = Field(default_factory=SensorsConfig,
+                                    description="what the controller sees; a part's own keys "
+                                                "in its section")
+    actuators: ActuatorsSection = Field(default_factory=ActuatorsConfig,
+                                        description="from commanded to applied inputs; a "
+                                                    "part's own keys in its section")
+    environment: EnvironmentSection = Field(default_factory=EnvironmentConfig,
+                                            description="the surroundings' forces; a part's own "
+                                                        "keys in its section")
     faults: list[Fault] = Field(default_factory=list,
                                 description="events that change the plant from a time on")
     sim: SimConfig = SimConfig()
@@ -255,3 +267,8 @@ class Scenario(Section):
             raise ValueError("sim.integrator: rk45 cannot integrate controller.switching = sign "
                              "(its step collapses; errata, control modes); use rk4")
         return self
+
+
+# the package's own parts and trajectories register now, before a module that defines one can
+# be imported on its own: the kinds are listed (keys, messages) in the order they declare
+registry.load_builtin()

@@ -9,9 +9,13 @@ A *part* is one implementation of one stage (the ``nsmc`` controller, the ``cabl
 registers an instance with :func:`register`. A part declares, once, in its class:
 
 - ``kind``: its name in a scenario (``controller.kind``, ``plant.model``, ...),
-- ``section``: its configuration section (a pydantic model with its own keys and a ``kind``
-  field of the same name; controllers only, the other stages are configured by the shared
-  schema),
+- ``section``: its configuration section, a pydantic model with its own keys: a controller's
+  subclasses ``ControllerSection`` with a ``kind`` field of the same name (required); a plant,
+  sensors, actuators or environment part may bring keys of its own in a subclass of its
+  stage's section (``PlantConfig``, ``SensorsConfig``, ``ActuatorsConfig``,
+  ``EnvironmentConfig``; None: the stage's section as it is). The keys of one part's section
+  are refused on a scenario that selects another, or dropped where inherited through
+  ``extends``,
 - ``params_type`` and ``params(scenario, context)``: its parameter bundle, a ``namedtuple``
   whose *class is the part's own*: numba types a named tuple by its class, so every combination
   of parts is a distinct signature of the engine's integrator, compiled (and cached on disk)
@@ -64,7 +68,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from quadpayload.config import registry
-from quadpayload.config.parts import ControllerSection
+from quadpayload.config.parts import STAGE_BASES, ControllerSection
 from quadpayload.config.registry import STAGES
 from quadpayload.core.numerics import kernel
 from quadpayload.core.plugins import from_plugin
@@ -108,6 +112,8 @@ class Part:
     kind: ClassVar[str] = ""
     params_type: ClassVar[type] = tuple
     label: ClassVar[str] = ""
+    section: ClassVar[type | None] = None
+    """The part's configuration section (see the module docstring)."""
     diagnostics: ClassVar[tuple[Diagnostic, ...]] = ()
     # the kernel methods of the stage: method name -> the kernel's positional parameters
     kernels: ClassVar[dict[str, tuple[str, ...]]] = {}
@@ -271,7 +277,6 @@ class Controller(Part):
     """
 
     stage = "controller"
-    section: ClassVar[type] = object
     kernels = {"control_kernel": ("p", "t", "meas", "trig", "ref", "z", "work", "plant_p",
                                   "plant_work", "u", "z_rate"),
                "diagnostics_kernel": ("p", "t", "meas", "trig", "ref", "z", "work", "plant_p",
@@ -322,10 +327,6 @@ class Actuators(Part):
     saturates: ClassVar[bool] = False
     """Capability: the applied inputs are bounded by a rotor force limit
     (:meth:`force_limit`)."""
-    section_keys: ClassVar[tuple[str, ...] | None] = None
-    """The keys of the ``actuators`` section the part reads (None: all of them); another set to
-    other than its default is refused (config/parts.py, ``ActuatorsConfig``)."""
-
     def force_limit(self, scenario) -> float:
         """Capability: the force limit of one rotor [N] in ``scenario``; ``inf`` for actuators
         that do not saturate."""
@@ -449,7 +450,15 @@ def _check_declaration(cls) -> None:
                 cls.passthrough and method in cls.passthrough_kernels):
             raise PartError(f"{name}: no {method}(); a {cls.stage} part provides "
                             f"{_signature(stage_cls, method)}")
-    if cls.stage == "controller":
+    if cls.stage != "controller":
+        base = STAGE_BASES.get(cls.stage)
+        section = cls.section
+        if section is not None and (base is None or not (isinstance(section, type)
+                                                         and issubclass(section, base))):
+            allowed = f"a subclass of quadpayload.config.parts.{base.__name__}, or None" \
+                if base is not None else "None (the stage's section has no keys of a part)"
+            raise PartError(f"{name}: its section must be {allowed}; got {section!r}")
+    else:
         section = cls.section
         if not (isinstance(section, type) and issubclass(section, ControllerSection)):
             raise PartError(f"{name}: its section must subclass "

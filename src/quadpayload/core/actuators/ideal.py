@@ -17,8 +17,6 @@ class IdealActuators(Actuators):
     label = "commanded inputs applied unchanged"
     params_type = IdealActuatorsParams
     passthrough = True
-    # the rotor force limit the metrics measure the demand against (sim/results.py)
-    section_keys = ("thrust_to_weight", "f_max")
 
     def params(self, scenario, context):
         return IdealActuatorsParams()

@@ -23,9 +23,13 @@ quad's share of the hover load, a quarter per rotor): the quads have no ground c
 from __future__ import annotations
 
 from collections import namedtuple
+from typing import Literal
 
 import numpy as np
+from pydantic import Field
 
+from quadpayload.config.fields import PositiveFloat, quantity
+from quadpayload.config.parts import ActuatorsConfig
 from quadpayload.core.numerics import kernel
 from quadpayload.core.plants.quadrotor import rotor_forces, rotor_inputs
 from quadpayload.core.stages import Actuators, Diagnostic, get, register
@@ -171,10 +175,27 @@ def force_limit(scenario) -> float:
     return float(a.thrust_to_weight) * hover_share(scenario) / N_ROTORS
 
 
+class RotorsConfig(ActuatorsConfig):
+    """``actuators`` with ``model: rotors``: the force limit of every model, then the rotors'
+    saturation policy and lags."""
+
+    saturation: Literal["priority", "clip"] = Field(
+        "priority", description="rotors: priority keeps roll/pitch, then thrust, and gives up "
+                                "yaw first; clip clips each rotor")
+    time_constant: PositiveFloat = quantity(0.05, "s", "rotors: first-order lag of a rotor's "
+                                                       "force (PX4's simulated quad: 0.05 s), "
+                                                       ">= 2 sim.dt")
+    time_constant_up: PositiveFloat | None = quantity(
+        None, "s", "rotors: the lag while a rotor's force rises (null: time_constant)")
+    time_constant_down: PositiveFloat | None = quantity(
+        None, "s", "rotors: the lag while a rotor's force falls (null: time_constant)")
+
+
 class Rotors(Actuators):
     """Four rotor forces per quad: allocation with limits (eq. 2), first-order lag."""
 
     kind = "rotors"
+    section = RotorsConfig
     label = "rotor forces with limits and lag (eq. 2)"
     params_type = RotorsParams
     saturates = True

@@ -32,6 +32,8 @@ from collections import namedtuple
 
 import numpy as np
 
+from quadpayload.config.fields import NonNegFloat, PositiveFloat, Vec3, quantity
+from quadpayload.config.parts import PlantConfig
 from quadpayload.core import layout as L
 from quadpayload.core.dispatch import environment_forces
 from quadpayload.core.numerics import kernel
@@ -300,10 +302,31 @@ def _check_body(s) -> None:
                 f"3 x 3 tensor with positive eigenvalues")
 
 
+class RigidPlantConfig(PlantConfig):
+    """``plant`` with ``model: rigid``: the payload box, its inertia, its cables' attachment
+    points and its rotational drag."""
+
+    box: tuple[PositiveFloat, PositiveFloat, PositiveFloat] = quantity(
+        (0.6, 0.6, 0.1), "m", "rigid: the payload box's length, width and height along its body "
+                              "x, y, z, centred on its centre of mass; its 8 corners meet the "
+                              "ground")
+    inertia: tuple[Vec3, Vec3, Vec3] | None = quantity(
+        None, "kg m^2", "rigid: the payload's inertia tensor about its centre of mass, body "
+                        "frame, symmetric positive definite; null: a solid box of payload.mass "
+                        "and plant.box")
+    attachments: list[Vec3] | None = quantity(
+        None, "m", "rigid: the cables' attachment points in the body frame, one per quad, on "
+                   "the box (|r_k| <= box_k / 2); null: the top face's corners for N = 4, else "
+                   "N points on the circle inscribed in the top face")
+    angular_drag: NonNegFloat = quantity(
+        0.01, "N m s/rad", "rigid: rotational air drag on the payload, torque -c_w Omega")
+
+
 class RigidPlant(Plant):
     """N quadrotors and a rigid-body payload on P2's tension-only cables."""
 
     kind = "rigid"
+    section = RigidPlantConfig
     label = "the rigid payload plant"
     params_type = RigidParams
     has_payload = True
