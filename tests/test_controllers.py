@@ -242,3 +242,31 @@ def test_paper_magnitudes_sat_chatters_at_100_hz_and_nsmc_does_not(run):
     tv_u = max(q["chattering_tv_per_s"]["u1"] for q in m_unknown["quads"])
     tv_n = max(q["chattering_tv_per_s"]["u1"] for q in m_nsmc["quads"])
     assert tv_u > 10.0 * tv_n
+
+
+_COMPILED_PER_PLANT = """
+from quadpayload import load_scenario, simulate
+from quadpayload.core.controllers import nsmc, pid
+
+for plant in ("cable", "paper"):
+    for sid in ("cable-pid", "cable-nsmc"):
+        simulate(load_scenario(sid, {"plant.model": plant, "sim.t_final": 0.01}))
+print(sorted({tuple(map(str, sig[7:9])) for sig in pid._control.signatures}),
+      len(pid._diagnostics.signatures), len(nsmc._control_law.signatures),
+      len(nsmc._control.signatures))
+"""
+
+
+@pytest.mark.slow
+def test_kernels_that_read_no_plant_compile_once_for_every_plant(tmp_path):
+    """PID reads no plant (Controller.reads_plant): its kernels get empty tuples for the plant's
+    bundles, so paper and cable share them; the NSMC's law takes no plant bundles at all, its
+    load-cell wrapper does. A fresh cache, so that every kernel compiles in the process."""
+    import os
+    import subprocess
+    import sys
+
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
+    out = subprocess.run([sys.executable, "-c", _COMPILED_PER_PLANT], env=env, check=True,
+                         capture_output=True, text=True).stdout
+    assert out.split() == ["[('Tuple()',", "'Tuple()')]", "1", "1", "2"]

@@ -75,13 +75,23 @@ def _passes_through(p):
 
 
 def control(p, t, meas, trig, ref, z, work, plant, plant_work, u, z_rate):
-    part_of(p).control_kernel(part_of(plant))(p, t, meas, trig, ref, z, work, plant, plant_work,
-                                              u, z_rate)
+    part = part_of(p)
+    fn = part.control_kernel(part_of(plant))
+    if not part.reads_plant:
+        plant, plant_work = (), ()
+    fn(p, t, meas, trig, ref, z, work, plant, plant_work, u, z_rate)
 
 
+# a controller that does not read the plant (Controller.reads_plant) gets empty tuples for its
+# bundles, so its kernels compile once for every plant
 @overload(control, jit_options=_INLINED)
 def _control(p, t, meas, trig, ref, z, work, plant, plant_work, u, z_rate):
-    fn = _part_of_type(p).control_kernel(_part_of_type(plant))
+    part = _part_of_type(p)
+    fn = part.control_kernel(_part_of_type(plant))
+    if not part.reads_plant:
+        def impl(p, t, meas, trig, ref, z, work, plant, plant_work, u, z_rate):
+            fn(p, t, meas, trig, ref, z, work, (), (), u, z_rate)
+        return impl
 
     def impl(p, t, meas, trig, ref, z, work, plant, plant_work, u, z_rate):
         fn(p, t, meas, trig, ref, z, work, plant, plant_work, u, z_rate)
@@ -89,13 +99,21 @@ def _control(p, t, meas, trig, ref, z, work, plant, plant_work, u, z_rate):
 
 
 def controller_diagnostics(p, t, y, trig, ref, z, work, plant, plant_work, u, out):
-    part_of(p).diagnostics_kernel(part_of(plant))(p, t, y, trig, ref, z, work, plant,
-                                                  plant_work, u, out)
+    part = part_of(p)
+    fn = part.diagnostics_kernel(part_of(plant))
+    if not part.reads_plant:
+        plant, plant_work = (), ()
+    fn(p, t, y, trig, ref, z, work, plant, plant_work, u, out)
 
 
 @overload(controller_diagnostics, jit_options=_INLINED)
 def _controller_diagnostics(p, t, y, trig, ref, z, work, plant, plant_work, u, out):
-    fn = _part_of_type(p).diagnostics_kernel(_part_of_type(plant))
+    part = _part_of_type(p)
+    fn = part.diagnostics_kernel(_part_of_type(plant))
+    if not part.reads_plant:
+        def impl(p, t, y, trig, ref, z, work, plant, plant_work, u, out):
+            fn(p, t, y, trig, ref, z, work, (), (), u, out)
+        return impl
 
     def impl(p, t, y, trig, ref, z, work, plant, plant_work, u, out):
         fn(p, t, y, trig, ref, z, work, plant, plant_work, u, out)

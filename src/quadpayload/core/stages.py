@@ -282,6 +282,10 @@ class Controller(Part):
                "diagnostics_kernel": ("p", "t", "meas", "trig", "ref", "z", "work", "plant_p",
                                       "plant_work", "u", "out")}
     kernel_args = ("plant",)
+    reads_plant: ClassVar[bool] = True
+    """Capability: the kernels read the plant's bundles (``plant_p``, ``plant_work``); a
+    controller whose kernels do not gets empty tuples in their place, so that its kernels
+    compile once for every plant."""
 
     @_required
     def control_kernel(self, plant: Plant):

@@ -297,6 +297,7 @@ class Geometric(Controller):
     """Cooperative geometric payload control (Lee, Sreenath, Kumar 2013) on eq. 1's quads."""
 
     kind = "geometric"
+    reads_plant = False
     label = "cooperative geometric payload control (Lee, Sreenath, Kumar 2013)"
     section = GeometricConfig
     params_type = GeometricParams

@@ -31,6 +31,7 @@ def _diagnostics(p, t, meas, trig, ref, z, work, plant, plant_work, u, out):
 
 class NoControl(Controller):
     kind = "none"
+    reads_plant = False
     label = "no controller"
     section = NoControlConfig
     params_type = NoControlParams

@@ -179,6 +179,7 @@ class PID(Controller):
     """Cascaded PID: position -> thrust and attitude -> attitude, with anti-windup."""
 
     kind = "pid"
+    reads_plant = False
     label = "cascaded PID with anti-windup"
     section = PIDConfig
     params_type = PIDParams

@@ -162,6 +162,7 @@ class RigidGeometric(Geometric):
     """Cooperative geometric control of a cable-suspended rigid body (Lee 2018)."""
 
     kind = "rigid_geometric"
+    reads_plant = False
     label = "cooperative geometric control of a rigid payload's pose (Lee 2018)"
     section = RigidGeometricConfig
     params_type = RigidGeometricParams
