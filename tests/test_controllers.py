@@ -252,16 +252,16 @@ for plant in ("cable", "paper"):
     for sid in ("cable-pid", "cable-nsmc"):
         simulate(load_scenario(sid, {"plant.model": plant, "sim.t_final": 0.01}))
 print(sorted({tuple(map(str, sig[7:9])) for sig in pid._control.signatures}),
-      len(pid._diagnostics.signatures), len(nsmc._control_law.signatures),
-      len(nsmc._control.signatures))
+      len(pid._diagnostics.signatures), len(nsmc._control.signatures))
 """
 
 
 @pytest.mark.slow
 def test_kernels_that_read_no_plant_compile_once_for_every_plant(tmp_path):
     """PID reads no plant (Controller.reads_plant): its kernels get empty tuples for the plant's
-    bundles, so paper and cable share them; the NSMC's law takes no plant bundles at all, its
-    load-cell wrapper does. A fresh cache, so that every kernel compiles in the process."""
+    bundles, so paper and cable share them; the NSMC reads the plant (a load cell's estimate)
+    and compiles once per plant. A fresh cache, so that every kernel compiles in the
+    process."""
     import os
     import subprocess
     import sys
@@ -269,4 +269,4 @@ def test_kernels_that_read_no_plant_compile_once_for_every_plant(tmp_path):
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
     out = subprocess.run([sys.executable, "-c", _COMPILED_PER_PLANT], env=env, check=True,
                          capture_output=True, text=True).stdout
-    assert out.split() == ["[('Tuple()',", "'Tuple()')]", "1", "1", "2"]
+    assert out.split() == ["[('Tuple()',", "'Tuple()')]", "1", "2"]

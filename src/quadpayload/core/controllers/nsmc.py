@@ -141,27 +141,6 @@ NETWORK = FORCE_ESTIMATES["network"]
 
 @kernel(forceinline=True)
 def _control(p, t, meas, trig, ref, z, work, plant, plant_work, u, z_rate):
-    """Eqs. 23-27: the law, then the extensions' force estimate where it reads the plant (a
-    load cell) and their rates."""
-    _control_law(p, t, meas, trig, ref, z, work, u, z_rate)
-    ep = p.ext
-    n = u.shape[0]
-    if ep.n_states > 0:
-        if ep.force_estimate != NETWORK:
-            state_force_estimate(ep, plant, t, meas, u, plant_work, work, n)
-        extension_rates(meas, trig, ref, z, work.s, ep, p.quad, work, u, n, z_rate)
-    if ep.anti_windup:
-        for i in range(n):
-            if rotor_command_saturated(u[i], ep):
-                for j in range(i * N_OUT * p.h, (i + 1) * N_OUT * p.h):
-                    z_rate[j] = 0.0
-
-
-# compiled on its own, without the plant's types: one compiled law for every plant
-@kernel(forceinline=True)
-def _control_law(p, t, meas, trig, ref, z, work, u, z_rate):
-    """The inputs u and the weights' rates (eqs. 23-27), and the network's force estimate
-    where the extensions take it."""
     n = u.shape[0]
     sp = p.surf
     qn = p.quad
@@ -214,8 +193,17 @@ def _control_law(p, t, meas, trig, ref, z, work, u, z_rate):
             u[i, 3] = (b[3] - sp.a41 * psidd + psidd - fm[5]) / sp.a41
         else:
             inputs_from_model(b, fm, sp, g1, g3, g5, g6, r_x, r_y, u[i], False)
-    if ep.n_states > 0 and ep.force_estimate == NETWORK:
-        _network_force(work, sp, qn.m, n)
+    if ep.n_states > 0:
+        if ep.force_estimate == NETWORK:
+            _network_force(work, sp, qn.m, n)
+        else:
+            state_force_estimate(ep, plant, t, meas, u, plant_work, work, n)
+        extension_rates(meas, trig, ref, z, work.s, ep, qn, work, u, n, z_rate)
+    if ep.anti_windup:
+        for i in range(n):
+            if rotor_command_saturated(u[i], ep):
+                for j in range(i * N_OUT * h, (i + 1) * N_OUT * h):
+                    z_rate[j] = 0.0
 
 
 @kernel(inline="always")
@@ -235,8 +223,8 @@ def _network_force(work, sp, m, n):
 
 @kernel(forceinline=True)
 def _diagnostics(p, t, y, trig, ref, z, work, plant, plant_work, u, out):
-    surface_diagnostics(y, trig, u, p.surf, work, plant.quad, plant_work.fext, False, z, p.h,
-                        p.gamma, out)
+    surface_diagnostics(y, trig, u, p.surf, work, plant, plant_work, False, z, p.h, p.gamma,
+                        out)
 
 
 class NSMC(Controller):

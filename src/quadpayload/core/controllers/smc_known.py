@@ -201,8 +201,7 @@ def _control_state_forces(p, t, meas, trig, ref, z, work, plant, plant_work, u, 
 @kernel(forceinline=True)
 def _diagnostics_paper(p, t, y, trig, ref, z, work, plant, plant_work, u, out):
     # the f this law used is the true f under the solved inputs
-    surface_diagnostics(y, trig, u, p.surf, work, plant.quad, plant_work.fext, True, z, 0, 0.0,
-                        out)
+    surface_diagnostics(y, trig, u, p.surf, work, plant, plant_work, True, z, 0, 0.0, out)
 
 
 class SMCKnown(Controller):

@@ -70,20 +70,6 @@ SMCUnknownWork = namedtuple("SMCUnknownWork", SURFACE_WORK_FIELDS)
 
 @kernel(forceinline=True)
 def _control(p, t, meas, trig, ref, z, work, plant, plant_work, u, z_rate):
-    """Eq. 19 (+ eq. 37), then the extensions' force estimate where it reads the plant (a load
-    cell) and their rates."""
-    _control_law(p, t, meas, trig, ref, z, work, u)
-    ep = p.ext
-    n = u.shape[0]
-    if ep.n_states > 0:
-        state_force_estimate(ep, plant, t, meas, u, plant_work, work, n)
-        extension_rates(meas, trig, ref, z, work.s, ep, p.quad, work, u, n, z_rate)
-
-
-# compiled on its own, without the plant's types: one compiled law for every plant
-@kernel(forceinline=True)
-def _control_law(p, t, meas, trig, ref, z, work, u):
-    """The inputs u of eq. 19 with the switching term (eq. 37 where chosen)."""
     n = u.shape[0]
     sp = p.surf
     ep = p.ext
@@ -108,6 +94,9 @@ def _control_law(p, t, meas, trig, ref, z, work, u):
         # the nominal model: no interconnection force
         inputs_from_drift_model(meas[L.NX * i: L.NX * i + L.NX], trig[i], 0.0, 0.0, 0.0, qn,
                                 sp, work.brk[i], work.fmodel[i], u[i])
+    if ep.n_states > 0:
+        state_force_estimate(ep, plant, t, meas, u, plant_work, work, n)
+        extension_rates(meas, trig, ref, z, work.s, ep, qn, work, u, n, z_rate)
 
 
 class SMCUnknown(Controller):

@@ -350,23 +350,23 @@ def inputs_from_drift_model(q, cs, fx, fy, fz, qp, sp, b, fm, u_i):
 def model_diagnostics(p, t, y, trig, ref, z, work, plant, plant_work, u, out):
     """The diagnostics kernel of a surface controller without a network whose model f is its
     own (work.fmodel): SMC unknown, SMC known where the forces follow from the state."""
-    surface_diagnostics(y, trig, u, p.surf, work, plant.quad, plant_work.fext, False, z, 0,
-                        0.0, out)
+    surface_diagnostics(y, trig, u, p.surf, work, plant, plant_work, False, z, 0, 0.0, out)
 
 
-# compiled on its own, without the plant's types: one compiled row for every plant
-@kernel(forceinline=True)
-def surface_diagnostics(y, trig, u, sp, work, qp, fe, model_is_true, z, h, gamma, out):
+@kernel(inline="always")
+def surface_diagnostics(y, trig, u, sp, work, plant, plant_work, model_is_true, z, h, gamma,
+                        out):
     """The logged row (SURFACE_DIAGNOSTICS) of every quad of a surface controller.
 
     Called right after a control evaluation at (t, y), which left s and the model f in
-    ``work``, and after the plant's forces ``fe`` (N, 3) under the applied inputs ``u``
-    (``plant_work.fext``). The true f is the quadrotor model ``qp`` (the plant's) under those
-    forces; ``model_is_true``: the controller's f is the true f (SMC known on P1). ``z``: the
-    network weights, h per output and 6 outputs per quad, ``gamma`` the adaptation gain (h = 0
-    without a network).
+    ``work``, and after the plant's forces under the applied inputs ``u`` (``plant_work.fext``).
+    The true f is the plant's quadrotor model under those forces; ``model_is_true``: the
+    controller's f is the true f (SMC known on P1). ``z``: the network weights, h per output
+    and 6 outputs per quad, ``gamma`` the adaptation gain (h = 0 without a network).
     """
     n = u.shape[0]
+    qp = plant.quad
+    fe = plant_work.fext
     for i in range(n):
         row = out[i]
         q = y[L.NX * i: L.NX * i + L.NX]

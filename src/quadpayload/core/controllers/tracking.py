@@ -214,8 +214,7 @@ def desired_tilt(cs, ref, fx, fy, u1, qp):
     return phi, math.asin(sth)
 
 
-# compiled on its own, without the plant's types: one compiled function for every plant
-@kernel(forceinline=True)
+@kernel(inline="always")
 def extension_rates(meas, trig, ref, z, s, ep, qp, work, u, n, z_rate):
     """Rates of the extensions' states after the inputs ``u`` are known: the command filters
     (from ``work.force_hat``), the integrals of the surfaces' errors, the super-twisting
