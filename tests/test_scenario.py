@@ -271,3 +271,16 @@ def test_each_controller_kind_has_its_own_section():
         load_scenario("paper-nsmc", {"controller.hidden_unit": 7})
     with pytest.raises(ScenarioError, match="controller.kind: 'lqr' is not a registered"):
         load_scenario("paper-nsmc", {"controller.kind": "lqr"})
+
+
+def test_a_plants_own_key_is_refused_on_another_plant_and_dropped_from_an_old_dump():
+    with pytest.raises(ScenarioError, match="plant.force_mapping is a key of paper; this "
+                                            "scenario's plant.model is cable"):
+        load_scenario("cable-nsmc", {"plant.force_mapping": "literal"})
+    assert load_scenario("paper-nsmc", {"plant.force_mapping": "literal"}).plant.force_mapping \
+        == "literal"
+    # a dump that still holds P1's key beside the cable plant (as every plant's section once
+    # did) loads, without it
+    dumped = load_scenario("cable-nsmc").model_dump(mode="json")
+    dumped["plant"]["force_mapping"] = "channel"
+    assert Scenario.model_validate(dumped) == load_scenario("cable-nsmc")

@@ -130,8 +130,8 @@ class ReferenceConfig(Section):
 
 
 class PlantConfig(_StageChoice):
-    """The plant; a part's own keys are in its section (the rigid payload's: plant.model
-    rigid, docs/model.md, Rigid payload)."""
+    """The plant; a part's own keys are in its section (P1's force mapping: plant.model paper;
+    the rigid payload's: plant.model rigid, docs/model.md, Rigid payload)."""
 
     stage = "plant"
     model: str = Field(
@@ -141,9 +141,6 @@ class PlantConfig(_StageChoice):
         "rotation", description="R2: s_y = -1 (ZYX rotation) or +1 (printed)")
     omega_r: Literal["zero", "rotors"] = Field(
         "zero", description="R3: Omega_r = 0, or from the rotor speeds")
-    force_mapping: Literal["channel", "literal"] = Field(
-        "channel", description="R5 (P1): the input of the channel that controls the axis, or "
-                               "the printed u2 -> F_x, u3 -> F_y")
 
 
 class SensorsConfig(_StageChoice):
@@ -286,6 +283,11 @@ def _stage_section(stage: str):
         dropped = foreign_keys(value, stage)
         return section.model_validate({k: v for k, v in value.items() if k not in dropped})
     return choose
+
+
+def default_section(stage: str) -> _StageChoice:
+    """A stage's section with every default: that of the part its default kind names."""
+    return _stage_section(stage)({})
 
 
 PlantSection = Annotated[SerializeAsAny[PlantConfig], BeforeValidator(_stage_section("plant"))]

@@ -33,17 +33,14 @@ from quadpayload.config.fields import (
 )
 from quadpayload.config.leader import Leader, default_leader
 from quadpayload.config.parts import (
-    ActuatorsConfig,
     ActuatorsSection,
     ControllerConfig,
-    EnvironmentConfig,
     EnvironmentSection,
-    PlantConfig,
     PlantSection,
     ReferenceConfig,
-    SensorsConfig,
     SensorsSection,
     _default_controller,
+    default_section,
 )
 from quadpayload.config.presets import apply_quadrotor_preset
 
@@ -230,20 +227,20 @@ class Scenario(Section):
                            description="the leader's trajectory (core/trajectories); each kind "
                                        "has its own keys")
     reference: ReferenceConfig = ReferenceConfig()
-    plant: PlantSection = Field(default_factory=PlantConfig,
+    plant: PlantSection = Field(default_factory=lambda: default_section('plant'),
                                 description="the plant; a part's own keys in its section")
     controller: ControllerConfig = Field(
         default_factory=_default_controller,
         description="a registered controller (docs/extending.md); each kind has its own keys; "
                     "those of another kind are refused, or dropped where inherited through "
                     "extends")
-    sensors: SensorsSection = Field(default_factory=SensorsConfig,
+    sensors: SensorsSection = Field(default_factory=lambda: default_section('sensors'),
                                     description="what the controller sees; a part's own keys "
                                                 "in its section")
-    actuators: ActuatorsSection = Field(default_factory=ActuatorsConfig,
+    actuators: ActuatorsSection = Field(default_factory=lambda: default_section('actuators'),
                                         description="from commanded to applied inputs; a "
                                                     "part's own keys in its section")
-    environment: EnvironmentSection = Field(default_factory=EnvironmentConfig,
+    environment: EnvironmentSection = Field(default_factory=lambda: default_section('environment'),
                                             description="the surroundings' forces; a part's own "
                                                         "keys in its section")
     faults: list[Fault] = Field(default_factory=list,

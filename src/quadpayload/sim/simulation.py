@@ -31,7 +31,7 @@ def memory_estimate(s: Scenario) -> int:
     width = D_STAGES + sum(parts[k].diagnostic_width for k in ("plant", "controller",
                                                                "actuators", "sensors"))
     logs = 8 * n_log_rows(s) * (1 + n_plant + n * width)
-    dense = 8 * (2 * n) ** 2 if s.plant.force_mapping == "literal" else 0
+    dense = 8 * (2 * n) ** 2 if parts["plant"].dense_input_coupling(s) else 0
     return (3 * logs + METRICS_BYTES_PER_QUAD * n + 8 * 8 * ny + dense
             + sum(p.memory(s) for p in parts.values()))
 

@@ -17,9 +17,12 @@ from __future__ import annotations
 
 import math
 from collections import namedtuple
+from typing import Literal
 
 import numpy as np
+from pydantic import Field
 
+from quadpayload.config.parts import PlantConfig
 from quadpayload.core import layout as L
 from quadpayload.core.dispatch import environment_forces
 from quadpayload.core.numerics import kernel
@@ -110,10 +113,19 @@ def channel_sources(force_mapping: str, pairing: str) -> tuple[int, int]:
     return x_channel_input, 3 - x_channel_input
 
 
+class PaperPlantConfig(PlantConfig):
+    """``plant`` with ``model: paper``: eq. 8's force mapping (R5)."""
+
+    force_mapping: Literal["channel", "literal"] = Field(
+        "channel", description="R5 (P1): the input of the channel that controls the axis, or "
+                               "the printed u2 -> F_x, u3 -> F_y")
+
+
 class PaperPlant(Plant):
     """P1: N quadrotors coupled by eq. 8 (no payload state)."""
 
     kind = "paper"
+    section = PaperPlantConfig
     label = "P1, the paper's interconnection (eq. 8)"
     params_type = PaperParams
     has_payload = False

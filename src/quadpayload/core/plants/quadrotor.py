@@ -36,7 +36,7 @@ QuadParams = namedtuple("QuadParams", [
 
 def quad_params(p, plant) -> QuadParams:
     """The bundle of a :class:`~quadpayload.config.schema.QuadrotorParams` under the plant options
-    ``plant`` (:class:`~quadpayload.config.schema.PlantConfig`: R2 ``y_sign``, R3 ``omega_r``)."""
+    ``plant`` (:class:`~quadpayload.config.parts.PlantConfig`: R2 ``y_sign``, R3 ``omega_r``)."""
     k1, k2, k3 = (float(v) for v in p.drag_translational)
     k4, k5, k6 = (float(v) for v in p.drag_rotational)
     return QuadParams(
