@@ -49,7 +49,8 @@ _CHECK_ORDER = ("controller", "plant", "sensors", "actuators", "environment", "r
 _FAULTS = {"cable": "a cable break", "rotor": "a rotor fault", "sensor": "a sensor dropout"}
 
 
-def _stage_key(stage: str) -> str:
+def kind_key(stage: str) -> str:
+    """The key that names the part of ``stage`` (``controller.kind``, ``plant.model``)."""
     return "controller.kind" if stage == "controller" else f"{stage}.model"
 
 
@@ -65,9 +66,9 @@ def check_parts(scenario: Scenario) -> None:
         needs = sorted({(part.stage, part.kind) for stage in registry.STAGES
                         for part in registry.parts(stage).values() if fault.kind in part.faults})
         what = _FAULTS.get(fault.kind, f"a {fault.kind} fault")
-        need = " or ".join(f"{_stage_key(st)}: {kind}" for st, kind in needs) or \
+        need = " or ".join(f"{kind_key(st)}: {kind}" for st, kind in needs) or \
             "a part that applies it (none is registered)"
-        given = "; ".join(f"{_stage_key(st)} is {chosen[st]!r}" for st in dict(needs))
+        given = "; ".join(f"{kind_key(st)} is {chosen[st]!r}" for st in dict(needs))
         raise ValueError(f"faults.{k}.kind: {what} needs {need}"
                          + (f" ({given})" if given else ""))
     for stage in _CHECK_ORDER:
@@ -356,11 +357,6 @@ def selected_kind(stage: str, value) -> str | None:
     if stage == "controller":
         return value.get("kind", DEFAULT_CONTROLLER)
     return STAGE_BASES[stage].selected(value)
-
-
-def kind_key(stage: str) -> str:
-    """The key that names the part of ``stage`` (``controller.kind``, ``plant.model``)."""
-    return "controller.kind" if stage == "controller" else f"{stage}.model"
 
 
 def foreign_keys(value, stage: str = "controller") -> list[str]:
