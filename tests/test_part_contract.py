@@ -12,11 +12,12 @@ from typing import Literal
 import numpy as np
 import pytest
 
-from quadpayload.config.fields import PositiveFloat, quantity
+from quadpayload.config.fields import NonNegFloat, PositiveFloat, quantity
 from quadpayload.config.keys import scenario_keys
 from quadpayload.config.parts import (
     ActuatorsConfig,
     ControllerSection,
+    ReferenceConfig,
     SensorsConfig,
     controller_sections,
     registered_kinds,
@@ -339,6 +340,25 @@ def test_a_sensors_part_brings_keys_of_its_own(registered):
     assert type(s.sensors) is _LatencyConfig and s.sensors.latency == 0.02
     with pytest.raises(ScenarioError, match="sensors.latency is a key of late"):
         load_scenario("paper-nsmc", {"sensors.latency": 0.02})
+
+
+class _LiftConfig(ReferenceConfig):
+    lift: NonNegFloat = quantity(0.0, "m", "lift: raise every quad's reference by this much")
+
+
+def test_a_reference_part_brings_keys_of_its_own(registered):
+    from quadpayload.core.reference import FormationReference
+
+    class Lifted(FormationReference):
+        kind, section = "lifted", _LiftConfig
+        params_type = namedtuple("LiftedParams", FormationReference.params_type._fields)
+
+    registered(Lifted())
+    s = load_scenario("paper-nsmc", {"reference.kind": "lifted", "reference.lift": 0.5})
+    assert type(s.reference) is _LiftConfig and s.reference.lift == 0.5
+    with pytest.raises(ScenarioError, match="reference.lift is a key of lifted; this "
+                                            "scenario's reference.kind is formation"):
+        load_scenario("paper-nsmc", {"reference.lift": 0.5})
 
 
 def test_a_part_section_must_extend_its_stages_section():

@@ -1,8 +1,8 @@
 """The parts a scenario selects, one per stage: the kinds each stage knows (from the one
 registry of parts, config/registry.py), the checks of the selected parts, the ``reference`` /
 ``plant`` / ``sensors`` / ``actuators`` / ``environment`` sections that name a registered part
-with their keys (and, for the last four, those of the part's own section, a subclass of the
-stage's that the part declares), and the ``controller`` section, whose keys are those of the
+with their keys (and those of the part's own section, a subclass of the stage's that the part
+declares), and the ``controller`` section, whose keys are those of the
 registered controller it names.
 """
 
@@ -51,7 +51,9 @@ _FAULTS = {"cable": "a cable break", "rotor": "a rotor fault", "sensor": "a sens
 
 def kind_key(stage: str) -> str:
     """The key that names the part of ``stage`` (``controller.kind``, ``plant.model``)."""
-    return "controller.kind" if stage == "controller" else f"{stage}.model"
+    if stage in ("controller", "reference"):
+        return f"{stage}.kind"
+    return f"{stage}.model"
 
 
 def check_parts(scenario: Scenario) -> None:
@@ -88,6 +90,13 @@ def _registered(stage: str, kind: str) -> str:
     return kind
 
 
+def _chosen(section: type[Section], data: dict) -> str:
+    """The kind that the mapping ``data`` of ``section`` names by its choice key, the key's
+    default where it is absent or null."""
+    value = data.get(section.choice_key)
+    return section.model_fields[section.choice_key].default if value is None else value
+
+
 class _StageChoice(Section):
     """A section whose ``model`` names a registered part of ``stage`` (stages.py). A part may
     declare a subclass of it as its ``section``, with keys of its own: selecting the part
@@ -106,8 +115,7 @@ class _StageChoice(Section):
     def selected(cls, data: dict) -> str:
         """The kind a mapping of this section selects (its default where ``model`` is absent
         or null)."""
-        value = data.get(cls.choice_key)
-        return cls.model_fields[cls.choice_key].default if value is None else value
+        return _chosen(cls, data)
 
 
 class ReferenceConfig(Section):
@@ -128,6 +136,12 @@ class ReferenceConfig(Section):
     @classmethod
     def _known(cls, value):
         return _registered(cls.stage, value)
+
+    @classmethod
+    def selected(cls, data: dict) -> str:
+        """The kind a mapping of this section selects (``formation`` where ``kind`` is absent
+        or null)."""
+        return _chosen(cls, data)
 
 
 class PlantConfig(_StageChoice):
@@ -258,11 +272,12 @@ def _environment_of(data: dict) -> str:
 
 
 # the sections of the stages whose parts may bring keys of their own (Part.section)
-STAGE_BASES: dict[str, type[_StageChoice]] = {
-    c.stage: c for c in (PlantConfig, SensorsConfig, ActuatorsConfig, EnvironmentConfig)}
+STAGE_BASES: dict[str, type[Section]] = {
+    c.stage: c for c in (ReferenceConfig, PlantConfig, SensorsConfig, ActuatorsConfig,
+                         EnvironmentConfig)}
 
 
-def stage_sections(stage: str) -> dict[str, type[_StageChoice]]:
+def stage_sections(stage: str) -> dict[str, type[Section]]:
     """The registered kinds of ``stage`` (a stage of :data:`STAGE_BASES`) and their sections:
     each part's ``section``, or the stage's own where it declares none."""
     base = STAGE_BASES[stage]
@@ -286,7 +301,7 @@ def _stage_section(stage: str):
     return choose
 
 
-def default_section(stage: str) -> _StageChoice:
+def default_section(stage: str) -> Section:
     """A stage's section with every default: that of the part its default kind names."""
     return _stage_section(stage)({})
 
@@ -294,6 +309,8 @@ def default_section(stage: str) -> _StageChoice:
 PlantSection = Annotated[SerializeAsAny[PlantConfig], BeforeValidator(_stage_section("plant"))]
 SensorsSection = Annotated[SerializeAsAny[SensorsConfig],
                            BeforeValidator(_stage_section("sensors"))]
+ReferenceSection = Annotated[SerializeAsAny[ReferenceConfig],
+                             BeforeValidator(_stage_section("reference"))]
 ActuatorsSection = Annotated[SerializeAsAny[ActuatorsConfig],
                              BeforeValidator(_stage_section("actuators"))]
 EnvironmentSection = Annotated[SerializeAsAny[EnvironmentConfig],

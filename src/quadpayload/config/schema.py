@@ -37,7 +37,7 @@ from quadpayload.config.parts import (
     ControllerConfig,
     EnvironmentSection,
     PlantSection,
-    ReferenceConfig,
+    ReferenceSection,
     SensorsSection,
     _default_controller,
     default_section,
@@ -226,7 +226,9 @@ class Scenario(Section):
     leader: Leader = Field(default_factory=default_leader,
                            description="the leader's trajectory (core/trajectories); each kind "
                                        "has its own keys")
-    reference: ReferenceConfig = ReferenceConfig()
+    reference: ReferenceSection = Field(default_factory=lambda: default_section("reference"),
+                                        description="the reference stage; a part's own keys "
+                                                    "in its section")
     plant: PlantSection = Field(default_factory=lambda: default_section('plant'),
                                 description="the plant; a part's own keys in its section")
     controller: ControllerConfig = Field(

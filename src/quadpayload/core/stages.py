@@ -10,9 +10,9 @@ registers an instance with :func:`register`. A part declares, once, in its class
 
 - ``kind``: its name in a scenario (``controller.kind``, ``plant.model``, ...),
 - ``section``: its configuration section, a pydantic model with its own keys: a controller's
-  subclasses ``ControllerSection`` with a ``kind`` field of the same name (required); a plant,
-  sensors, actuators or environment part may bring keys of its own in a subclass of its
-  stage's section (``PlantConfig``, ``SensorsConfig``, ``ActuatorsConfig``,
+  subclasses ``ControllerSection`` with a ``kind`` field of the same name (required); a part of
+  another stage may bring keys of its own in a subclass of its stage's section
+  (``ReferenceConfig``, ``PlantConfig``, ``SensorsConfig``, ``ActuatorsConfig``,
   ``EnvironmentConfig``; None: the stage's section as it is). The keys of one part's section
   are refused on a scenario that selects another, or dropped where inherited through
   ``extends``,
@@ -455,13 +455,12 @@ def _check_declaration(cls) -> None:
             raise PartError(f"{name}: no {method}(); a {cls.stage} part provides "
                             f"{_signature(stage_cls, method)}")
     if cls.stage != "controller":
-        base = STAGE_BASES.get(cls.stage)
+        base = STAGE_BASES[cls.stage]
         section = cls.section
-        if section is not None and (base is None or not (isinstance(section, type)
-                                                         and issubclass(section, base))):
-            allowed = f"a subclass of quadpayload.config.parts.{base.__name__}, or None" \
-                if base is not None else "None (the stage's section has no keys of a part)"
-            raise PartError(f"{name}: its section must be {allowed}; got {section!r}")
+        if section is not None and not (isinstance(section, type) and issubclass(section, base)):
+            raise PartError(f"{name}: its section must be a subclass of "
+                            f"quadpayload.config.parts.{base.__name__}, or None; got "
+                            f"{section!r}")
     else:
         section = cls.section
         if not (isinstance(section, type) and issubclass(section, ControllerSection)):
