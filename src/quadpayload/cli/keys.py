@@ -118,12 +118,9 @@ def _groups(records: list) -> list[tuple[str, str | None, list]]:
 
 
 def _heading(section: str, kind: str | None) -> str:
-    from quadpayload.config.given import CHOICE_SECTIONS
     from quadpayload.config.parts import kind_key
 
-    if kind is None:
-        return section
-    return f"{kind_key(section) if section in CHOICE_SECTIONS else section + '.kind'}: {kind}"
+    return section if kind is None else f"{kind_key(section)}: {kind}"
 
 
 def number_text(value: float) -> str:

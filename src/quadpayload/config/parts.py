@@ -49,11 +49,11 @@ _CHECK_ORDER = ("controller", "plant", "sensors", "actuators", "environment", "r
 _FAULTS = {"cable": "a cable break", "rotor": "a rotor fault", "sensor": "a sensor dropout"}
 
 
-def kind_key(stage: str) -> str:
-    """The key that names the part of ``stage`` (``controller.kind``, ``plant.model``)."""
-    if stage in ("controller", "reference"):
-        return f"{stage}.kind"
-    return f"{stage}.model"
+def kind_key(section: str) -> str:
+    """The key that names the kind of ``section`` (``controller.kind``, ``plant.model``,
+    ``leader.kind``): a stage section's choice key, else ``kind``."""
+    base = STAGE_BASES.get(section)
+    return f"{section}.{base.choice_key if base is not None else 'kind'}"
 
 
 def check_parts(scenario: Scenario) -> None:
@@ -304,6 +304,11 @@ def _stage_section(stage: str):
 def default_section(stage: str) -> Section:
     """A stage's section with every default: that of the part its default kind names."""
     return _stage_section(stage)({})
+
+
+def stage_field(stage: str, description: str):
+    """The scenario's field of ``stage``'s section: its default part's section by default."""
+    return Field(default_factory=lambda: default_section(stage), description=description)
 
 
 PlantSection = Annotated[SerializeAsAny[PlantConfig], BeforeValidator(_stage_section("plant"))]

@@ -40,7 +40,7 @@ from quadpayload.config.parts import (
     ReferenceSection,
     SensorsSection,
     _default_controller,
-    default_section,
+    stage_field,
 )
 from quadpayload.config.presets import apply_quadrotor_preset
 
@@ -226,25 +226,20 @@ class Scenario(Section):
     leader: Leader = Field(default_factory=default_leader,
                            description="the leader's trajectory (core/trajectories); each kind "
                                        "has its own keys")
-    reference: ReferenceSection = Field(default_factory=lambda: default_section("reference"),
-                                        description="the reference stage; a part's own keys "
-                                                    "in its section")
-    plant: PlantSection = Field(default_factory=lambda: default_section('plant'),
-                                description="the plant; a part's own keys in its section")
+    reference: ReferenceSection = stage_field("reference", "the reference stage; a part's own "
+                                                          "keys in its section")
+    plant: PlantSection = stage_field("plant", "the plant; a part's own keys in its section")
     controller: ControllerConfig = Field(
         default_factory=_default_controller,
         description="a registered controller (docs/extending.md); each kind has its own keys; "
                     "those of another kind are refused, or dropped where inherited through "
                     "extends")
-    sensors: SensorsSection = Field(default_factory=lambda: default_section('sensors'),
-                                    description="what the controller sees; a part's own keys "
-                                                "in its section")
-    actuators: ActuatorsSection = Field(default_factory=lambda: default_section('actuators'),
-                                        description="from commanded to applied inputs; a "
-                                                    "part's own keys in its section")
-    environment: EnvironmentSection = Field(default_factory=lambda: default_section('environment'),
-                                            description="the surroundings' forces; a part's own "
-                                                        "keys in its section")
+    sensors: SensorsSection = stage_field("sensors", "what the controller sees; a part's own "
+                                                     "keys in its section")
+    actuators: ActuatorsSection = stage_field("actuators", "from commanded to applied inputs; a "
+                                                           "part's own keys in its section")
+    environment: EnvironmentSection = stage_field("environment", "the surroundings' forces; a "
+                                                                 "part's own keys in its section")
     faults: list[Fault] = Field(default_factory=list,
                                 description="events that change the plant from a time on")
     sim: SimConfig = SimConfig()

@@ -331,6 +331,7 @@ class Actuators(Part):
     saturates: ClassVar[bool] = False
     """Capability: the applied inputs are bounded by a rotor force limit
     (:meth:`force_limit`)."""
+
     def force_limit(self, scenario) -> float:
         """Capability: the force limit of one rotor [N] in ``scenario``; ``inf`` for actuators
         that do not saturate."""
@@ -454,15 +455,14 @@ def _check_declaration(cls) -> None:
                 cls.passthrough and method in cls.passthrough_kernels):
             raise PartError(f"{name}: no {method}(); a {cls.stage} part provides "
                             f"{_signature(stage_cls, method)}")
+    section = cls.section
     if cls.stage != "controller":
         base = STAGE_BASES[cls.stage]
-        section = cls.section
         if section is not None and not (isinstance(section, type) and issubclass(section, base)):
             raise PartError(f"{name}: its section must be a subclass of "
                             f"quadpayload.config.parts.{base.__name__}, or None; got "
                             f"{section!r}")
     else:
-        section = cls.section
         if not (isinstance(section, type) and issubclass(section, ControllerSection)):
             raise PartError(f"{name}: its section must subclass "
                             f"quadpayload.config.parts.ControllerSection; got {section!r}")

@@ -126,4 +126,3 @@ def reward_world(w, plant, ref, a, a_before, n, has_payload, weights, ground_tol
     if grounded:
         code = WHY_GROUND
     return reward, code
-
